@@ -1,0 +1,1 @@
+//! Root package: holds the end-to-end tests under `tests/`.
