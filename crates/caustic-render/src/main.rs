@@ -1,1 +1,180 @@
-fn main() {}
+//! caustic-render: renders a scene with its caustic photon map (see the library's docs).
+
+use std::path::PathBuf;
+
+use anyhow::{Result, bail};
+use caustic_render::estimate::Filter;
+use caustic_render::run::{CameraChoice, Options, run, write_stats};
+use caustic_render::view::Adaptive;
+use caustic_render::whitted::TraceSettings;
+use clap::{Parser, ValueEnum};
+
+#[derive(Clone, Copy, Debug, ValueEnum)]
+enum FilterArg {
+    /// Every photon in the disc weighs 1 (the paper's estimate).
+    None,
+    /// Cone filter: weight 1 - d/(k r), normalised by (1 - 2/(3k)) pi r^2 (see --cone-k).
+    Cone,
+}
+
+/// Ray traces a glTF scene with its caustic photon map: direct light with shadow rays, mirrors
+/// and glass followed from the eye, and the caustic radiance estimate with the receiver's BRDF
+/// applied to each photon's own incoming direction.
+///
+/// Writes a one-part float32 EXR (channels R,G,B = beauty; direct.*, caustic.*, specular.*)
+/// in W/(m^2 sr), no exposure applied, and an sRGB PNG preview of the beauty layer.
+/// Layers: direct and caustic are summed along the whole specular eye path;
+/// beauty = direct + caustic; specular = the part of beauty reached through at least one
+/// mirror or glass bounce.
+#[derive(Parser, Debug)]
+#[command(version, about, long_about)]
+struct Cli {
+    /// The scene (glTF 2.0).
+    scene: PathBuf,
+
+    /// The photon map (from photon-balance); checked against the scene file.
+    #[arg(long)]
+    map: PathBuf,
+
+    /// Camera to render: its name, its index in the scene, or `all` (scene, BVH and map are
+    /// loaded once for all views).
+    #[arg(long, default_value = "0")]
+    camera: CameraChoice,
+
+    /// Image size WxH for every view (default: the camera's extras, else 640 wide).
+    #[arg(long, value_parser = parse_resolution)]
+    resolution: Option<(u32, u32)>,
+
+    /// Stratified jittered samples per pixel (a jittered grid when a square, else N-rooks).
+    #[arg(long, default_value_t = 4)]
+    spp: usize,
+
+    /// Adaptive sampling: after --spp samples, pixels whose beauty contrast |a-b|/(a+b) to a
+    /// neighbour exceeds --adaptive-threshold get --adaptive-spp more samples.
+    #[arg(long)]
+    adaptive: bool,
+
+    #[arg(long, default_value_t = 0.1)]
+    adaptive_threshold: f32,
+
+    /// Extra samples per refined pixel (default 3 x --spp).
+    #[arg(long)]
+    adaptive_spp: Option<usize>,
+
+    /// N: photons used by each caustic radiance estimate.
+    #[arg(long, default_value_t = 100)]
+    nearest: usize,
+
+    /// R: largest search radius in metres; where fewer than N photons lie within R the estimate
+    /// divides by pi R^2. Default: 2.5% of the scene's bounding-box diagonal.
+    #[arg(long)]
+    max_radius: Option<f32>,
+
+    /// Photon weighting inside the search disc.
+    #[arg(long, value_enum, default_value_t = FilterArg::None)]
+    filter: FilterArg,
+
+    /// k >= 1 of the cone filter.
+    #[arg(long, default_value_t = 1.1)]
+    cone_k: f32,
+
+    /// Mirror/glass bounces followed along an eye path.
+    #[arg(long, default_value_t = TraceSettings::default().max_depth)]
+    max_depth: u32,
+
+    /// EXR output; `{camera}` is replaced by the camera's name (with several views and no
+    /// `{camera}`, `-<camera>` is added before the extension). Default: <scene stem>.exr.
+    #[arg(short, long)]
+    output: Option<String>,
+
+    /// PNG preview path or pattern (default: the EXR's name with .png).
+    #[arg(long)]
+    png: Option<String>,
+
+    /// Do not write the PNG preview.
+    #[arg(long, conflicts_with = "png")]
+    no_png: bool,
+
+    /// PNG exposure in stops (the preview is beauty x 2^exposure, sRGB, clipped).
+    #[arg(long, default_value_t = 0.0, allow_negative_numbers = true)]
+    exposure: f32,
+
+    /// Write the run's statistics (per view: seconds_render, rays, lookups...) as JSON.
+    #[arg(long)]
+    stats: Option<PathBuf>,
+
+    /// Render even if the map was traced from another scene file.
+    #[arg(long)]
+    force: bool,
+
+    /// Seed of the sample jitter.
+    #[arg(long, default_value_t = 0)]
+    seed: u64,
+
+    /// Worker threads (default: all cores).
+    #[arg(long)]
+    threads: Option<usize>,
+}
+
+fn parse_resolution(s: &str) -> Result<(u32, u32), String> {
+    let (w, h) = s
+        .split_once(['x', 'X'])
+        .ok_or_else(|| format!("{s:?} is not WxH"))?;
+    let w: u32 = w
+        .trim()
+        .parse()
+        .map_err(|_| format!("bad width in {s:?}"))?;
+    let h: u32 = h
+        .trim()
+        .parse()
+        .map_err(|_| format!("bad height in {s:?}"))?;
+    if w == 0 || h == 0 || w > 65_536 || h > 65_536 {
+        return Err(format!("resolution {s:?} out of range"));
+    }
+    Ok((w, h))
+}
+
+fn main() {
+    if let Err(e) = real_main() {
+        eprintln!("caustic-render: error: {e:#}");
+        std::process::exit(1);
+    }
+}
+
+fn real_main() -> Result<()> {
+    let cli = Cli::parse();
+    if let Some(n) = cli.threads {
+        if n == 0 {
+            bail!("--threads must be at least 1");
+        }
+        rayon::ThreadPoolBuilder::new()
+            .num_threads(n)
+            .build_global()?;
+    }
+    let mut opts = Options::new(cli.scene, cli.map);
+    opts.camera = cli.camera;
+    opts.resolution = cli.resolution;
+    opts.spp = cli.spp;
+    opts.adaptive = cli.adaptive.then(|| Adaptive {
+        threshold: cli.adaptive_threshold,
+        extra_spp: cli.adaptive_spp.unwrap_or(3 * cli.spp),
+    });
+    opts.nearest = cli.nearest;
+    opts.max_radius = cli.max_radius;
+    opts.filter = match cli.filter {
+        FilterArg::None => Filter::None,
+        FilterArg::Cone => Filter::Cone { k: cli.cone_k },
+    };
+    opts.trace.max_depth = cli.max_depth;
+    opts.output = cli.output;
+    opts.png = cli.png;
+    opts.no_png = cli.no_png;
+    opts.exposure = cli.exposure;
+    opts.force = cli.force;
+    opts.seed = cli.seed;
+    let stats = run(&opts, |line| eprintln!("{line}"))?;
+    if let Some(path) = &cli.stats {
+        write_stats(path, &stats)?;
+    }
+    Ok(())
+}

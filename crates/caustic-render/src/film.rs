@@ -1,0 +1,147 @@
+//! The film: per-pixel sums of the layers, and the finished layer images.
+//!
+//! Layer semantics (each one is summed along the whole specular eye path of a sample):
+//! - `direct`: light from the point and spot lights at the receivers reached, with shadow rays
+//!   (glass casts a dark shadow here: light through glass arrives only through the caustic map);
+//! - `caustic`: the caustic radiance estimate at the receivers reached;
+//! - `beauty` = `direct` + `caustic` (point lights are not visible and nothing else emits);
+//! - `specular`: the part of `beauty` reached through at least one mirror or dielectric bounce
+//!   (so it overlaps `direct` and `caustic`; `beauty - specular` is what receivers seen directly
+//!   contribute).
+
+use glam::Vec3;
+
+/// One eye sample's radiance, split by layer.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Sample {
+    pub direct: Vec3,
+    pub caustic: Vec3,
+    /// The part of `direct + caustic` that arrived through at least one specular bounce.
+    pub specular: Vec3,
+}
+
+impl Sample {
+    pub fn beauty(&self) -> Vec3 {
+        self.direct + self.caustic
+    }
+    pub fn is_finite(&self) -> bool {
+        self.direct.is_finite() && self.caustic.is_finite() && self.specular.is_finite()
+    }
+}
+
+/// Sum of the finite samples of one pixel.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct PixelSum {
+    pub direct: Vec3,
+    pub caustic: Vec3,
+    pub specular: Vec3,
+    pub samples: u32,
+}
+
+impl PixelSum {
+    /// Adds a sample; a non-finite one is dropped and `false` returned (the caller counts it:
+    /// it is a bug, never an image value).
+    pub fn add(&mut self, s: &Sample) -> bool {
+        if !s.is_finite() {
+            return false;
+        }
+        self.direct += s.direct;
+        self.caustic += s.caustic;
+        self.specular += s.specular;
+        self.samples += 1;
+        true
+    }
+
+    pub fn merge(&mut self, other: &PixelSum) {
+        self.direct += other.direct;
+        self.caustic += other.caustic;
+        self.specular += other.specular;
+        self.samples += other.samples;
+    }
+
+    /// The pixel's mean sample.
+    pub fn mean(&self) -> Sample {
+        if self.samples == 0 {
+            return Sample::default();
+        }
+        let inv = 1.0 / self.samples as f32;
+        Sample {
+            direct: self.direct * inv,
+            caustic: self.caustic * inv,
+            specular: self.specular * inv,
+        }
+    }
+}
+
+/// Finished layer images, row-major from the top-left pixel.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Layers {
+    pub width: u32,
+    pub height: u32,
+    pub beauty: Vec<Vec3>,
+    pub direct: Vec<Vec3>,
+    pub caustic: Vec<Vec3>,
+    pub specular: Vec<Vec3>,
+}
+
+impl Layers {
+    pub fn from_sums(width: u32, height: u32, sums: &[PixelSum]) -> Layers {
+        assert_eq!(sums.len(), width as usize * height as usize);
+        let means: Vec<Sample> = sums.iter().map(PixelSum::mean).collect();
+        Layers {
+            width,
+            height,
+            // Beauty is formed from the averaged layers, so it is their sum exactly.
+            beauty: means.iter().map(|m| m.direct + m.caustic).collect(),
+            direct: means.iter().map(|m| m.direct).collect(),
+            caustic: means.iter().map(|m| m.caustic).collect(),
+            specular: means.iter().map(|m| m.specular).collect(),
+        }
+    }
+
+    pub fn index(&self, x: u32, y: u32) -> usize {
+        y as usize * self.width as usize + x as usize
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn non_finite_samples_are_dropped() {
+        let mut p = PixelSum::default();
+        assert!(p.add(&Sample {
+            direct: Vec3::ONE,
+            caustic: Vec3::splat(2.0),
+            specular: Vec3::ZERO,
+        }));
+        assert!(!p.add(&Sample {
+            direct: Vec3::new(f32::NAN, 0.0, 0.0),
+            ..Default::default()
+        }));
+        assert!(!p.add(&Sample {
+            caustic: Vec3::new(0.0, f32::INFINITY, 0.0),
+            ..Default::default()
+        }));
+        assert_eq!(p.samples, 1);
+        let l = Layers::from_sums(1, 1, &[p, PixelSum::default()][..1]);
+        assert_eq!(l.beauty[0], Vec3::splat(3.0));
+    }
+
+    #[test]
+    fn beauty_is_direct_plus_caustic() {
+        let mut p = PixelSum::default();
+        for i in 0..7 {
+            p.add(&Sample {
+                direct: Vec3::splat(0.1 * i as f32),
+                caustic: Vec3::new(0.3, 1e-3 * i as f32, 7.0),
+                specular: Vec3::splat(0.05),
+            });
+        }
+        let l = Layers::from_sums(1, 1, &[p]);
+        assert_eq!(l.beauty[0], l.direct[0] + l.caustic[0]);
+        let empty = Layers::from_sums(1, 1, &[PixelSum::default()]);
+        assert_eq!(empty.beauty[0], Vec3::ZERO);
+    }
+}

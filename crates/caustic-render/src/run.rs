@@ -1,0 +1,394 @@
+//! One run of the renderer: load the scene (and its BVH) and the map once, check that the map
+//! was traced from this scene, render every view asked for, write the EXR and PNG of each, and
+//! report.
+
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+use anyhow::{Context, Result, bail};
+use photon_map::PhotonMap;
+use scene::{Camera, Scene};
+
+use crate::estimate::{EstimateSettings, Filter};
+use crate::output::{write_atomically, write_exr, write_png};
+use crate::stats::{RunStats, ViewStats};
+use crate::view::{Adaptive, ViewSettings, render_view};
+use crate::whitted::{CausticMap, TraceSettings, Whitted};
+
+/// The default maximum search radius as a fraction of the scene's bounding-box diagonal.
+pub const DEFAULT_MAX_RADIUS_FRACTION: f32 = 0.025;
+
+/// Which cameras to render.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub enum CameraChoice {
+    Index(usize),
+    Name(String),
+    All,
+}
+
+impl std::str::FromStr for CameraChoice {
+    type Err = std::convert::Infallible;
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        Ok(if s == "all" {
+            CameraChoice::All
+        } else if let Ok(i) = s.parse() {
+            CameraChoice::Index(i)
+        } else {
+            CameraChoice::Name(s.to_string())
+        })
+    }
+}
+
+/// Everything a run needs (the binary fills it from the command line).
+#[derive(Clone, Debug)]
+pub struct Options {
+    pub scene: PathBuf,
+    pub map: PathBuf,
+    pub camera: CameraChoice,
+    pub resolution: Option<(u32, u32)>,
+    pub spp: usize,
+    pub adaptive: Option<Adaptive>,
+    pub nearest: usize,
+    /// None: DEFAULT_MAX_RADIUS_FRACTION of the scene's bounding-box diagonal.
+    pub max_radius: Option<f32>,
+    pub filter: Filter,
+    pub trace: TraceSettings,
+    /// EXR path or pattern with `{camera}`; None: `<scene stem>.exr` (`<stem>-{camera}.exr`
+    /// for several views).
+    pub output: Option<String>,
+    /// PNG path or pattern; None: beside the EXR, same name.
+    pub png: Option<String>,
+    pub no_png: bool,
+    pub exposure: f32,
+    pub force: bool,
+    pub seed: u64,
+}
+
+impl Options {
+    /// The defaults documented in `--help`.
+    pub fn new(scene: PathBuf, map: PathBuf) -> Options {
+        Options {
+            scene,
+            map,
+            camera: CameraChoice::Index(0),
+            resolution: None,
+            spp: 4,
+            adaptive: None,
+            nearest: 100,
+            max_radius: None,
+            filter: Filter::None,
+            trace: TraceSettings::default(),
+            output: None,
+            png: None,
+            no_png: false,
+            exposure: 0.0,
+            force: false,
+            seed: 0,
+        }
+    }
+}
+
+/// A loaded scene and map, reusable for any number of views.
+pub struct Loaded {
+    pub scene: Scene,
+    pub map: PhotonMap,
+    pub seconds_load_scene: f64,
+    pub seconds_load_map: f64,
+}
+
+/// Loads the scene and the map and checks that the map was traced from this scene file
+/// (refused unless `force`).
+pub fn load(scene_path: &Path, map_path: &Path, force: bool) -> Result<Loaded> {
+    let t = Instant::now();
+    let scene = Scene::load(scene_path).map_err(|e| anyhow::anyhow!("{e}"))?;
+    let seconds_load_scene = t.elapsed().as_secs_f64();
+    let t = Instant::now();
+    let map =
+        PhotonMap::open(map_path).map_err(|e| anyhow::anyhow!("{}: {e}", map_path.display()))?;
+    let seconds_load_map = t.elapsed().as_secs_f64();
+    let hash = photon_map::scene_hash(scene_path).with_context(|| {
+        format!(
+            "{}: cannot read the scene to identify it",
+            scene_path.display()
+        )
+    })?;
+    let map_hash = map.header().scene_hash;
+    if map_hash != hash && !force {
+        bail!(
+            "{}: this photon map was traced from another scene (scene hash {map_hash:016x}, \
+             {} has {hash:016x}); trace it again, or pass --force to render anyway",
+            map_path.display(),
+            scene_path.display()
+        );
+    }
+    Ok(Loaded {
+        scene,
+        map,
+        seconds_load_scene,
+        seconds_load_map,
+    })
+}
+
+/// A file-name-safe form of a camera's name (or `camera<i>` when it has none).
+pub fn camera_label(camera: &Camera, index: usize) -> String {
+    let s: String = camera
+        .name
+        .chars()
+        .map(|c| {
+            if c.is_ascii_alphanumeric() || c == '-' || c == '_' || c == '.' {
+                c
+            } else {
+                '_'
+            }
+        })
+        .collect();
+    if s.is_empty() {
+        format!("camera{index}")
+    } else {
+        s
+    }
+}
+
+/// The output path of one view: `{camera}` in `pattern` replaced by `label`; with several views
+/// and no `{camera}`, `-<label>` is inserted before the extension so views do not overwrite
+/// each other.
+pub fn output_path(pattern: &str, label: &str, many: bool) -> PathBuf {
+    if pattern.contains("{camera}") {
+        return PathBuf::from(pattern.replace("{camera}", label));
+    }
+    if !many {
+        return PathBuf::from(pattern);
+    }
+    let p = Path::new(pattern);
+    let stem = p
+        .file_stem()
+        .map(|s| s.to_string_lossy())
+        .unwrap_or_default();
+    let name = match p.extension() {
+        Some(ext) => format!("{stem}-{label}.{}", ext.to_string_lossy()),
+        None => format!("{stem}-{label}"),
+    };
+    p.with_file_name(name)
+}
+
+/// The cameras to render, with their indices.
+pub fn select_cameras<'a>(
+    scene: &'a Scene,
+    choice: &CameraChoice,
+) -> Result<Vec<(usize, &'a Camera)>> {
+    let cams = &scene.cameras;
+    if cams.is_empty() {
+        bail!("the scene has no camera");
+    }
+    let names = || {
+        cams.iter()
+            .enumerate()
+            .map(|(i, c)| format!("{i}:{}", c.name))
+            .collect::<Vec<_>>()
+            .join(", ")
+    };
+    Ok(match choice {
+        CameraChoice::All => cams.iter().enumerate().collect(),
+        CameraChoice::Index(i) => match cams.get(*i) {
+            Some(c) => vec![(*i, c)],
+            None => bail!("no camera {i}: the scene has {} ({})", cams.len(), names()),
+        },
+        CameraChoice::Name(n) => match cams.iter().position(|c| &c.name == n) {
+            Some(i) => vec![(i, &cams[i])],
+            None => bail!("no camera named {n:?}; the scene has {}", names()),
+        },
+    })
+}
+
+/// The maximum radius: given, or the default fraction of the scene's size.
+pub fn max_radius(scene: &Scene, given: Option<f32>) -> f32 {
+    given.unwrap_or_else(|| {
+        let (lo, hi) = scene.bounds();
+        let d = (hi - lo).length();
+        if d.is_finite() && d > 0.0 {
+            DEFAULT_MAX_RADIUS_FRACTION * d
+        } else {
+            0.1
+        }
+    })
+}
+
+/// Runs the renderer; `log` receives the lines meant for stderr.
+pub fn run(opts: &Options, mut log: impl FnMut(&str)) -> Result<RunStats> {
+    if opts.spp == 0 {
+        bail!("--spp must be at least 1");
+    }
+    if opts.nearest == 0 {
+        bail!("--nearest must be at least 1");
+    }
+    if let Some(r) = opts.max_radius
+        && !(r.is_finite() && r > 0.0)
+    {
+        bail!("--max-radius must be a positive number, not {r}");
+    }
+    if let Filter::Cone { k } = opts.filter
+        && !(k.is_finite() && k >= 1.0)
+    {
+        bail!("the cone filter's k must be at least 1, not {k}");
+    }
+    let loaded = load(&opts.scene, &opts.map, opts.force)?;
+    for w in loaded.scene.warnings() {
+        log(&format!("warning: {}: {w}", opts.scene.display()));
+    }
+    render_loaded(opts, &loaded, log)
+}
+
+/// Renders every view asked for from an already loaded scene and map.
+pub fn render_loaded(
+    opts: &Options,
+    loaded: &Loaded,
+    mut log: impl FnMut(&str),
+) -> Result<RunStats> {
+    let scene = &loaded.scene;
+    let map = &loaded.map;
+    let estimate = EstimateSettings {
+        nearest: opts.nearest,
+        max_radius: max_radius(scene, opts.max_radius),
+        filter: opts.filter,
+    };
+    let header = map.header();
+    log(&format!(
+        "loaded scene {} in {:.3} s, map {} in {:.3} s: {} photons stored of {} emitted{}",
+        opts.scene.display(),
+        loaded.seconds_load_scene,
+        opts.map.display(),
+        loaded.seconds_load_map,
+        map.len(),
+        header.photons_emitted,
+        if map.is_empty() {
+            " (empty: no caustic pass)"
+        } else {
+            ""
+        }
+    ));
+    let caustics = CausticMap::new(map, estimate);
+    let tracer = Whitted {
+        scene,
+        caustics,
+        settings: opts.trace,
+    };
+    let cameras = select_cameras(scene, &opts.camera)?;
+    let many = cameras.len() > 1;
+    let stem = opts
+        .scene
+        .file_stem()
+        .map(|s| s.to_string_lossy().into_owned())
+        .unwrap_or_else(|| "render".into());
+    let exr_pattern = opts.output.clone().unwrap_or(format!("{stem}.exr"));
+    let mut stats = RunStats {
+        scene: opts.scene.display().to_string(),
+        map: opts.map.display().to_string(),
+        photons_stored: map.len() as u64,
+        photons_emitted: header.photons_emitted,
+        map_balanced: is_balanced(map),
+        seconds_load_scene: loaded.seconds_load_scene,
+        seconds_load_map: loaded.seconds_load_map,
+        nearest: estimate.nearest,
+        max_radius: estimate.max_radius,
+        filter: match opts.filter {
+            Filter::None => "none".into(),
+            Filter::Cone { k } => format!("cone k={k}"),
+        },
+        spp: opts.spp,
+        adaptive: opts.adaptive.is_some(),
+        threads: rayon::current_num_threads(),
+        views: Vec::new(),
+    };
+    let mut seen = std::collections::HashSet::new();
+    for (index, cam) in cameras {
+        let mut label = camera_label(cam, index);
+        if !seen.insert(label.clone()) {
+            label = format!("{label}-{index}");
+            seen.insert(label.clone());
+        }
+        let mut camera = cam.clone();
+        if let Some((w, h)) = opts.resolution {
+            camera.width = w;
+            camera.height = h;
+        }
+        if camera.width == 0 || camera.height == 0 {
+            bail!(
+                "camera {label}: empty resolution {}x{}",
+                camera.width,
+                camera.height
+            );
+        }
+        let exr_path = output_path(&exr_pattern, &label, many);
+        let png_path = if opts.no_png {
+            None
+        } else {
+            Some(match &opts.png {
+                Some(p) => output_path(p, &label, many),
+                None => exr_path.with_extension("png"),
+            })
+        };
+        for p in std::iter::once(&exr_path).chain(png_path.as_ref()) {
+            if let Some(dir) = p.parent()
+                && !dir.as_os_str().is_empty()
+            {
+                std::fs::create_dir_all(dir)
+                    .with_context(|| format!("{}: cannot create the directory", dir.display()))?;
+            }
+        }
+        let progress = progress_bar();
+        let t = Instant::now();
+        let view = render_view(
+            &tracer,
+            &camera,
+            &ViewSettings {
+                spp: opts.spp,
+                adaptive: opts.adaptive,
+                seed: opts.seed ^ index as u64,
+            },
+            estimate.nearest,
+            &progress,
+        );
+        let seconds_render = t.elapsed().as_secs_f64();
+        progress.finish_and_clear();
+        write_exr(&exr_path, &view.layers)?;
+        if let Some(p) = &png_path {
+            write_png(p, &view.layers, opts.exposure)?;
+        }
+        let mut vs = ViewStats::new(&label, camera.width, camera.height, &view.counters);
+        vs.seconds_render = seconds_render;
+        vs.pixels_refined = view.pixels_refined;
+        vs.output = exr_path.display().to_string();
+        log(&vs.line());
+        if vs.non_finite_samples > 0 {
+            log(&format!(
+                "BUG: {} non-finite samples were dropped from view {label}",
+                vs.non_finite_samples
+            ));
+        }
+        stats.views.push(vs);
+    }
+    Ok(stats)
+}
+
+fn is_balanced(map: &PhotonMap) -> bool {
+    !matches!(map.header().layout, photon_map::Layout::Unbalanced)
+}
+
+fn progress_bar() -> indicatif::ProgressBar {
+    // Drawn on stderr only when it is a terminal (indicatif hides it otherwise).
+    let pb = indicatif::ProgressBar::new(0);
+    pb.set_style(
+        indicatif::ProgressStyle::with_template("{bar:40} {pos}/{len} rows {elapsed}")
+            .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
+    );
+    pb
+}
+
+/// Writes the run's statistics as JSON, atomically.
+pub fn write_stats(path: &Path, stats: &RunStats) -> Result<()> {
+    write_atomically(path, |w| {
+        serde_json::to_writer_pretty(&mut *w, stats)?;
+        std::io::Write::write_all(w, b"\n")?;
+        Ok(())
+    })
+}
