@@ -1,1 +1,45 @@
-//! photon-map
+//! The photon map of Jensen's "Rendering Caustics on Non-Lambertian Surfaces" (GI 1996).
+//!
+//! - [`Photon`]: exactly 20 bytes (position, RGBE power, quantised incoming direction, flags).
+//! - [`StreamWriter`] / [`StreamReader`]: the chunked photon stream a tracer writes to a pipe.
+//! - [`balance()`]: the left-balanced kd-tree, built in place in heap order.
+//! - [`PhotonMap`]: a balanced (memory-mapped, zero-copy) or arrival-order map, searched by
+//!   [`PhotonMap::locate`] for the N nearest photons into a caller-owned [`NearestPhotons`].
+//!
+//! ```
+//! use glam::Vec3;
+//! use photon_map::{NearestPhotons, Photon, PhotonMap};
+//! let photons: Vec<Photon> = (0..100)
+//!     .map(|i| Photon::new(Vec3::new(i as f32 * 0.01, 0.0, 0.0), Vec3::ONE, Vec3::Y))
+//!     .collect();
+//! let map = PhotonMap::balanced_in_memory(photons, 100);
+//! let mut nearest = NearestPhotons::new(10);
+//! map.locate(Vec3::new(0.5, 0.0, 0.0), 1.0, &mut nearest);
+//! assert_eq!(nearest.len(), 10);
+//! assert!(nearest.max_dist2() <= 0.05 * 0.05 + 1e-6);
+//! ```
+
+mod balance;
+mod direction;
+mod error;
+mod format;
+mod identity;
+mod map;
+mod nearest;
+mod photon;
+mod rgbe;
+mod unbalanced;
+
+pub use balance::{balance, heap_to_inorder, left_subtree_size};
+pub use direction::{decode_direction, encode_direction};
+pub use error::MapError;
+pub use format::{
+    FORMAT_VERSION, Header, Layout, MAGIC, MAX_CHUNK_RECORDS, StreamInfo, StreamReader,
+    StreamWriter, Trailer, read_stream, write_map,
+};
+pub use identity::scene_hash;
+pub use map::PhotonMap;
+pub use nearest::{NearestPhotons, brute_force, dist2};
+pub use photon::{AXIS_LEAF, AXIS_MASK, Photon};
+pub use rgbe::{decode_rgbe, encode_rgbe};
+pub use unbalanced::build_unbalanced;

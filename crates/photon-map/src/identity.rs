@@ -1,0 +1,130 @@
+//! The scene's identity: a hash of the scene file's bytes (and, for `.gltf`, of the external
+//! buffers and images it names), stored in every photon file so a map used with another
+//! scene (or an edited one) is caught.
+
+use std::io::{self, Read};
+use std::path::Path;
+
+/// FNV-1a, 64 bit: tiny, stable across Rust versions and platforms (unlike `DefaultHasher`).
+struct Fnv(u64);
+
+impl Fnv {
+    fn new() -> Fnv {
+        Fnv(0xcbf2_9ce4_8422_2325)
+    }
+    fn write(&mut self, bytes: &[u8]) {
+        for &b in bytes {
+            self.0 ^= b as u64;
+            self.0 = self.0.wrapping_mul(0x0000_0100_0000_01b3);
+        }
+    }
+}
+
+fn hash_file(h: &mut Fnv, path: &Path) -> io::Result<()> {
+    let mut f = std::fs::File::open(path)
+        .map_err(|e| io::Error::new(e.kind(), format!("{}: {e}", path.display())))?;
+    let len = f.metadata()?.len();
+    h.write(&len.to_le_bytes());
+    let mut buf = vec![0u8; 1 << 16];
+    loop {
+        let k = f.read(&mut buf)?;
+        if k == 0 {
+            return Ok(());
+        }
+        h.write(&buf[..k]);
+    }
+}
+
+/// The identity of a scene file's contents (FNV-1a 64 over the length and bytes of the file,
+/// then of each external `buffers[].uri` and `images[].uri` of a `.gltf`, in order;
+/// `data:` URIs are part of the JSON already). The path itself does not count, so a moved
+/// scene keeps its identity.
+pub fn scene_hash(path: &Path) -> io::Result<u64> {
+    let mut h = Fnv::new();
+    hash_file(&mut h, path)?;
+    let is_gltf = path
+        .extension()
+        .is_some_and(|e| e.eq_ignore_ascii_case("gltf"));
+    if is_gltf {
+        let text = std::fs::read(path)?;
+        let json: serde_json::Value = serde_json::from_slice(&text).map_err(|e| {
+            io::Error::new(
+                io::ErrorKind::InvalidData,
+                format!("{}: not glTF JSON: {e}", path.display()),
+            )
+        })?;
+        let dir = path.parent().unwrap_or(Path::new("."));
+        for list in ["buffers", "images"] {
+            let Some(items) = json.get(list).and_then(|v| v.as_array()) else {
+                continue;
+            };
+            for item in items {
+                let Some(uri) = item.get("uri").and_then(|u| u.as_str()) else {
+                    continue;
+                };
+                if uri.starts_with("data:") {
+                    continue;
+                }
+                let decoded = percent_decode(uri);
+                hash_file(&mut h, &dir.join(decoded))?;
+            }
+        }
+    }
+    Ok(h.0)
+}
+
+/// glTF URIs are percent-encoded (RFC 3986); file names with spaces appear as `%20`.
+fn percent_decode(s: &str) -> String {
+    let b = s.as_bytes();
+    let mut out = Vec::with_capacity(b.len());
+    let mut i = 0;
+    while i < b.len() {
+        if b[i] == b'%' && i + 2 < b.len() {
+            if let Ok(v) = u8::from_str_radix(&s[i + 1..i + 3], 16) {
+                out.push(v);
+                i += 3;
+                continue;
+            }
+        }
+        out.push(b[i]);
+        i += 1;
+    }
+    String::from_utf8_lossy(&out).into_owned()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn gltf_hash_covers_its_buffers() {
+        let dir = tempfile::tempdir().unwrap();
+        let gltf = dir.path().join("s.gltf");
+        std::fs::write(
+            &gltf,
+            r#"{"buffers":[{"uri":"my%20data.bin","byteLength":3}]}"#,
+        )
+        .unwrap();
+        std::fs::write(dir.path().join("my data.bin"), [1u8, 2, 3]).unwrap();
+        let a = scene_hash(&gltf).unwrap();
+        assert_eq!(a, scene_hash(&gltf).unwrap());
+        std::fs::write(dir.path().join("my data.bin"), [1u8, 2, 4]).unwrap();
+        let b = scene_hash(&gltf).unwrap();
+        assert_ne!(a, b);
+        std::fs::remove_file(dir.path().join("my data.bin")).unwrap();
+        assert!(scene_hash(&gltf).is_err());
+    }
+
+    #[test]
+    fn plain_file_hash_depends_on_bytes_only() {
+        let dir = tempfile::tempdir().unwrap();
+        let (p, q) = (dir.path().join("a.glb"), dir.path().join("b.glb"));
+        std::fs::write(&p, b"abc").unwrap();
+        std::fs::write(&q, b"abc").unwrap();
+        assert_eq!(scene_hash(&p).unwrap(), scene_hash(&q).unwrap());
+        std::fs::write(&q, b"abd").unwrap();
+        assert_ne!(scene_hash(&p).unwrap(), scene_hash(&q).unwrap());
+        assert_eq!(percent_decode("a%2"), "a%2");
+        assert_eq!(percent_decode("a%41b"), "aAb");
+    }
+}

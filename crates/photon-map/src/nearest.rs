@@ -1,0 +1,371 @@
+//! Locating the N nearest photons (the paper's "locate photons"): a bounded max-heap of
+//! candidates, whose top's distance shrinks the search radius, and pruning by the distance
+//! to each node's split plane. The buffers live in [`NearestPhotons`], owned by the caller and
+//! reused across queries: no allocation per query.
+//!
+//! Photons at exactly the maximum distance are excluded (strict `<`), as in Jensen's code.
+
+use crate::photon::Photon;
+
+/// Squared distance, in the one order of operations that every search and the brute force
+/// use (so their results compare exactly).
+#[inline(always)]
+pub fn dist2(a: [f32; 3], b: [f32; 3]) -> f32 {
+    let d = [a[0] - b[0], a[1] - b[1], a[2] - b[2]];
+    d[0] * d[0] + d[1] * d[1] + d[2] * d[2]
+}
+
+/// The result buffer of a nearest-photon query.
+pub struct NearestPhotons {
+    n: usize,
+    /// Candidate squared distances and photon indices; a max-heap on `d2` once full.
+    d2: Vec<f32>,
+    idx: Vec<u32>,
+    /// The current search radius squared: the query's maximum, then the heap's top.
+    limit: f32,
+    /// Copies of the photons found (same order as `d2`), gathered at the end of a query.
+    found: Vec<Photon>,
+    /// Deferred far subtrees: (node, squared distance to its split plane).
+    pub(crate) stack: Vec<(u32, f32)>,
+}
+
+impl NearestPhotons {
+    /// A buffer for queries of the `n` nearest photons (n >= 1).
+    pub fn new(n: usize) -> Self {
+        let n = n.max(1);
+        NearestPhotons {
+            n,
+            d2: Vec::with_capacity(n),
+            idx: Vec::with_capacity(n),
+            limit: 0.0,
+            found: Vec::with_capacity(n),
+            stack: Vec::with_capacity(64),
+        }
+    }
+
+    /// How many photons a query looks for.
+    pub fn capacity(&self) -> usize {
+        self.n
+    }
+
+    /// The photons found by the last query (in no particular order).
+    pub fn found(&self) -> &[Photon] {
+        &self.found
+    }
+
+    /// Their squared distances to the query point (same order as [`found`](Self::found)).
+    pub fn distances2(&self) -> &[f32] {
+        &self.d2
+    }
+
+    /// (photon, squared distance) pairs of the last query.
+    pub fn iter(&self) -> impl Iterator<Item = (&Photon, f32)> + '_ {
+        self.found.iter().zip(self.d2.iter().copied())
+    }
+
+    /// Indices of the photons found into [`crate::PhotonMap::photons`].
+    pub fn indices(&self) -> &[u32] {
+        &self.idx
+    }
+
+    pub fn len(&self) -> usize {
+        self.d2.len()
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.d2.is_empty()
+    }
+
+    /// Whether the query found all N it asked for (then r^2 = max_dist2; otherwise the
+    /// estimate should use the query's maximum radius).
+    pub fn is_full(&self) -> bool {
+        self.d2.len() == self.n
+    }
+
+    /// Squared distance of the farthest photon found (0 when none).
+    pub fn max_dist2(&self) -> f32 {
+        if self.is_full() {
+            self.d2[0]
+        } else {
+            self.d2.iter().copied().fold(0.0, f32::max)
+        }
+    }
+
+    #[inline(always)]
+    pub(crate) fn limit(&self) -> f32 {
+        self.limit
+    }
+
+    pub(crate) fn start(&mut self, max_dist2: f32) {
+        self.d2.clear();
+        self.idx.clear();
+        self.found.clear();
+        self.stack.clear();
+        // NaN or negative radius: find nothing.
+        self.limit = if max_dist2 >= 0.0 { max_dist2 } else { 0.0 };
+    }
+
+    /// Offers a candidate at squared distance `d2 < self.limit()`.
+    #[inline(always)]
+    pub(crate) fn insert(&mut self, d2: f32, idx: u32) {
+        debug_assert!(d2 < self.limit);
+        let len = self.d2.len();
+        if len < self.n {
+            self.d2.push(d2);
+            self.idx.push(idx);
+            if len + 1 == self.n {
+                // Full: heapify once (Jensen's trick), from now on the top is the radius.
+                for i in (0..self.n / 2).rev() {
+                    self.sift_down(i);
+                }
+                self.limit = self.d2[0];
+            }
+        } else {
+            self.d2[0] = d2;
+            self.idx[0] = idx;
+            self.sift_down(0);
+            self.limit = self.d2[0];
+        }
+    }
+
+    #[inline(always)]
+    fn sift_down(&mut self, mut i: usize) {
+        let n = self.d2.len();
+        let (d, x) = (self.d2[i], self.idx[i]);
+        loop {
+            let mut c = 2 * i + 1;
+            if c >= n {
+                break;
+            }
+            // SAFETY-free fast path: indices are checked by the loop condition above.
+            if c + 1 < n && self.d2[c + 1] > self.d2[c] {
+                c += 1;
+            }
+            if self.d2[c] <= d {
+                break;
+            }
+            self.d2[i] = self.d2[c];
+            self.idx[i] = self.idx[c];
+            i = c;
+        }
+        self.d2[i] = d;
+        self.idx[i] = x;
+    }
+
+    pub(crate) fn gather(&mut self, photons: &[Photon]) {
+        self.found.clear();
+        self.found
+            .extend(self.idx.iter().map(|&i| photons[i as usize]));
+    }
+}
+
+/// The N nearest by scanning every photon: the reference the trees are tested against.
+/// Returns (squared distance, index) pairs sorted by distance.
+pub fn brute_force(photons: &[Photon], x: [f32; 3], max_dist2: f32, n: usize) -> Vec<(f32, u32)> {
+    let mut all: Vec<(f32, u32)> = photons
+        .iter()
+        .enumerate()
+        .map(|(i, p)| (dist2(p.position, x), i as u32))
+        .filter(|&(d, _)| d < max_dist2)
+        .collect();
+    all.sort_by(|a, b| a.0.total_cmp(&b.0));
+    all.truncate(n);
+    all
+}
+
+/// Search of the heap-ordered tree (node i at `photons[i - 1]`).
+pub(crate) fn locate_heap(photons: &[Photon], x: [f32; 3], np: &mut NearestPhotons) {
+    let n = photons.len();
+    let mut i = 1usize;
+    if n == 0 {
+        return;
+    }
+    loop {
+        // Descend towards x, deferring far children whose plane is within the radius.
+        while i <= n {
+            let p = &photons[i - 1];
+            if 2 * i <= n {
+                let axis = p.axis().min(2);
+                let delta = x[axis] - p.position[axis];
+                let (near, far) = if delta < 0.0 {
+                    (2 * i, 2 * i + 1)
+                } else {
+                    (2 * i + 1, 2 * i)
+                };
+                let plane2 = delta * delta;
+                if far <= n && plane2 < np.limit() {
+                    np.stack.push((far as u32, plane2));
+                }
+                let d2 = dist2(p.position, x);
+                if d2 < np.limit() {
+                    np.insert(d2, (i - 1) as u32);
+                }
+                i = near;
+            } else {
+                let d2 = dist2(p.position, x);
+                if d2 < np.limit() {
+                    np.insert(d2, (i - 1) as u32);
+                }
+                break;
+            }
+        }
+        // Resume at the nearest deferred subtree still within the (shrunk) radius.
+        loop {
+            match np.stack.pop() {
+                None => return,
+                Some((node, plane2)) if plane2 < np.limit() => {
+                    i = node as usize;
+                    break;
+                }
+                Some(_) => {}
+            }
+        }
+    }
+}
+
+/// Search of the arrival-order tree: root photon 0, `links[i]` = [left, right] (u32::MAX none).
+pub(crate) fn locate_linked(
+    photons: &[Photon],
+    links: &[[u32; 2]],
+    x: [f32; 3],
+    np: &mut NearestPhotons,
+) {
+    if photons.is_empty() {
+        return;
+    }
+    let mut i = 0u32;
+    loop {
+        while i != u32::MAX {
+            let p = &photons[i as usize];
+            let [l, r] = links[i as usize];
+            let axis = p.axis().min(2);
+            let delta = x[axis] - p.position[axis];
+            let (near, far) = if delta < 0.0 { (l, r) } else { (r, l) };
+            let plane2 = delta * delta;
+            if far != u32::MAX && plane2 < np.limit() {
+                np.stack.push((far, plane2));
+            }
+            let d2 = dist2(p.position, x);
+            if d2 < np.limit() {
+                np.insert(d2, i);
+            }
+            i = near;
+        }
+        loop {
+            match np.stack.pop() {
+                None => return,
+                Some((node, plane2)) if plane2 < np.limit() => {
+                    i = node;
+                    break;
+                }
+                Some(_) => {}
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::PhotonMap;
+    use glam::Vec3;
+    use proptest::prelude::*;
+
+    fn photon(p: [f32; 3]) -> Photon {
+        Photon::new(Vec3::from_array(p), Vec3::ONE, Vec3::Y)
+    }
+
+    /// Point sets: uniform, planar (y = 0), clustered, duplicate-heavy.
+    fn point_set() -> impl Strategy<Value = Vec<[f32; 3]>> {
+        let coord = -2.0f32..2.0;
+        let uniform = prop::collection::vec([coord.clone(), coord.clone(), coord.clone()], 0..400);
+        let planar = prop::collection::vec(
+            (coord.clone(), coord.clone()).prop_map(|(x, z)| [x, 0.0, z]),
+            0..400,
+        );
+        let clustered = (
+            prop::collection::vec([coord.clone(), coord.clone(), coord.clone()], 1..4),
+            prop::collection::vec(
+                (0usize..4, [-0.01f32..0.01, -0.01f32..0.01, -0.01f32..0.01]),
+                0..400,
+            ),
+        )
+            .prop_map(|(centres, offs)| {
+                offs.iter()
+                    .map(|&(c, o)| {
+                        let c = centres[c % centres.len()];
+                        [c[0] + o[0], c[1] + o[1], c[2] + o[2]]
+                    })
+                    .collect()
+            });
+        let dups = (
+            prop::collection::vec([-1i8..=1, -1i8..=1, -1i8..=1], 1..5),
+            prop::collection::vec(0usize..5, 0..400),
+        )
+            .prop_map(|(vals, picks)| {
+                picks
+                    .iter()
+                    .map(|&k| vals[k % vals.len()].map(|v| v as f32 * 0.5))
+                    .collect()
+            });
+        prop_oneof![uniform, planar, clustered, dups]
+    }
+
+    fn sorted(mut v: Vec<f32>) -> Vec<f32> {
+        v.sort_by(f32::total_cmp);
+        v
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig::with_cases(300))]
+        #[test]
+        fn trees_find_exactly_the_brute_force_distances(
+            pts in point_set(),
+            queries in prop::collection::vec([-2.5f32..2.5, -0.5f32..0.5, -2.5f32..2.5], 1..8),
+            n in 1usize..500,
+            r in prop_oneof![Just(f32::INFINITY), 0.0f32..3.0],
+        ) {
+            let photons: Vec<Photon> = pts.iter().map(|&p| photon(p)).collect();
+            let maps = [
+                PhotonMap::balanced_in_memory(photons.clone(), 1),
+                PhotonMap::unbalanced_in_memory(photons.clone(), 1),
+            ];
+            let mut np = NearestPhotons::new(n);
+            for map in &maps {
+                for q in &queries {
+                    // Also query at a photon's own position (distance 0, ties).
+                    let qs = [*q, pts.first().copied().unwrap_or(*q)];
+                    for q in qs {
+                        let max2 = r * r;
+                        map.locate(Vec3::from_array(q), max2, &mut np);
+                        let want = brute_force(map.photons(), q, max2, n);
+                        let want_d: Vec<f32> = want.iter().map(|w| w.0).collect();
+                        prop_assert_eq!(sorted(np.distances2().to_vec()), want_d.clone());
+                        // The photons returned are the ones at those distances.
+                        for (p, d) in np.iter() {
+                            prop_assert_eq!(dist2(p.position, q), d);
+                        }
+                        let max = want_d.last().copied().unwrap_or(0.0);
+                        prop_assert_eq!(np.max_dist2(), max);
+                        prop_assert_eq!(np.is_full(), want.len() == n);
+                    }
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn empty_map_and_bad_radius_find_nothing() {
+        let mut np = NearestPhotons::new(3);
+        let map = PhotonMap::balanced_in_memory(Vec::new(), 0);
+        map.locate(Vec3::ZERO, 1.0, &mut np);
+        assert!(np.is_empty());
+        assert_eq!(map.power_scale(), 0.0);
+        let map = PhotonMap::balanced_in_memory(vec![photon([0.0; 3])], 4);
+        map.locate(Vec3::ZERO, f32::NAN, &mut np);
+        assert!(np.is_empty());
+        map.locate(Vec3::ZERO, 1.0, &mut np);
+        assert_eq!(np.len(), 1);
+        assert_eq!(map.power_scale(), 0.25);
+    }
+}
