@@ -1,1 +1,32 @@
-//! photon-trace
+//! Photon tracing for the caustic photon map (Jensen, "Rendering Caustics on Non-Lambertian
+//! Surfaces", GI 1996): photons are emitted from the point and spot lights *towards the
+//! specular objects only*, followed through mirrors and dielectrics (Fresnel by Russian
+//! roulette, total internal reflection, Beer's law, nested dielectrics) and stored where they
+//! first land on a non-specular surface after at least one specular bounce (paths L S+ D).
+//!
+//! The run is deterministic: photon `k`'s random numbers depend only on `(seed, k)`
+//! ([`rng::PhotonRng`]), so the output is the same for any thread count, and shards
+//! (`--shard i/n`, [`shard::Shard`]) are contiguous blocks of the one photon sequence.
+//!
+//! ```no_run
+//! use photon_trace::{Options, Shard, run};
+//! let scene = scene::Scene::load("scenes/mirror.gltf".as_ref()).unwrap();
+//! let opts = Options { photons: 100_000, seed: 1, shard: Shard::WHOLE, uniform_emission: false };
+//! let (bytes, stats) = run(&scene, "mirror", 0, &opts, Vec::new(), &mut |_| {}).unwrap();
+//! eprintln!("{} stored, {} bytes", stats.photons_stored, bytes.len());
+//! ```
+
+pub mod emission;
+pub mod emitter;
+pub mod output;
+pub mod rng;
+pub mod run;
+pub mod shard;
+pub mod stats;
+pub mod trace;
+
+pub use emitter::Emitter;
+pub use run::{Options, run, trace_batch, trace_range};
+pub use shard::Shard;
+pub use stats::{Counts, RunStats};
+pub use trace::{Caustic, Fate, MAX_BOUNCES, trace_photon};

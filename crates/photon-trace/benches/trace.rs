@@ -1,0 +1,88 @@
+//! Photons traced per second on the canonical scenes, with 1 and 2 threads, as a ratio to the
+//! scene library's raw closest-hit ray rate on the same scene measured in the same run
+//! (incoherent rays: origins uniform in the scene's bounds, directions uniform on the sphere).
+//!
+//! `cargo bench -p photon-trace --bench trace` (scenes from scenes/; PHOTONS=N to change the
+//! photons per measurement).
+
+use std::path::PathBuf;
+use std::time::Instant;
+
+use glam::Vec3;
+use photon_trace::rng::PhotonRng;
+use photon_trace::{Emitter, trace_batch};
+use rayon::prelude::*;
+use scene::{Ray, Scene};
+
+fn random_ray(lo: Vec3, hi: Vec3, k: u64) -> Ray {
+    let mut r = PhotonRng::new(0xbe7c, k);
+    let o = lo + (hi - lo) * Vec3::new(r.next_f32(), r.next_f32(), r.next_f32());
+    let z = 1.0 - 2.0 * r.next_f32();
+    let s = (1.0 - z * z).max(0.0).sqrt();
+    let phi = std::f32::consts::TAU * r.next_f32();
+    Ray::new(o, Vec3::new(s * phi.cos(), s * phi.sin(), z))
+}
+
+/// Closest-hit rays per second over `n` rays (ray generation included, as in tracing).
+fn ray_rate(scene: &Scene, n: u64) -> f64 {
+    let (lo, hi) = scene.bounds();
+    let t = Instant::now();
+    let hits: u64 = (0..n)
+        .into_par_iter()
+        .with_min_len(4096)
+        .map(|k| scene.intersect(&random_ray(lo, hi, k)).is_some() as u64)
+        .sum();
+    std::hint::black_box(hits);
+    n as f64 / t.elapsed().as_secs_f64()
+}
+
+fn photon_rate(scene: &Scene, n: u64) -> (f64, u64) {
+    let emitter = Emitter::new(scene, n, false);
+    let t = Instant::now();
+    let (caustics, counts) = trace_batch(scene, &emitter, 1, 0..n);
+    let rate = n as f64 / t.elapsed().as_secs_f64();
+    std::hint::black_box(caustics);
+    (rate, counts.stored)
+}
+
+fn main() {
+    let root = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../..");
+    let photons: u64 = std::env::var("PHOTONS")
+        .ok()
+        .and_then(|s| s.parse().ok())
+        .unwrap_or(1_000_000);
+    println!(
+        "{:<8} {:>7} {:>14} {:>14} {:>8} {:>10}",
+        "scene", "threads", "rays/s", "photons/s", "ratio", "stored"
+    );
+    for name in ["ring", "sphere", "cognac"] {
+        let path = root.join(format!("scenes/{name}.gltf"));
+        if !path.exists() {
+            println!("{name:<8} (no scenes/{name}.gltf)");
+            continue;
+        }
+        let scene = match Scene::load(&path) {
+            Ok(s) => s,
+            Err(e) => {
+                println!("{name:<8} {e}");
+                continue;
+            }
+        };
+        for threads in [1, 2] {
+            let pool = rayon::ThreadPoolBuilder::new()
+                .num_threads(threads)
+                .build()
+                .expect("thread pool");
+            pool.install(|| {
+                // Warm up (page in the BVH), then measure each rate once over the same counts.
+                ray_rate(&scene, photons / 10);
+                let rays = ray_rate(&scene, photons);
+                let (traced, stored) = photon_rate(&scene, photons);
+                println!(
+                    "{name:<8} {threads:>7} {rays:>14.0} {traced:>14.0} {:>8.2} {stored:>10}",
+                    traced / rays
+                );
+            });
+        }
+    }
+}

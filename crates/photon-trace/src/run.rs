@@ -1,0 +1,168 @@
+//! A run: trace a shard's photons in batches in parallel and stream them out in order, in memory
+//! bounded by the batch size whatever the photon count.
+
+use std::io::Write;
+use std::ops::Range;
+use std::time::Instant;
+
+use photon_map::{MapError, Photon, StreamInfo, StreamWriter};
+use rayon::prelude::*;
+use scene::Scene;
+
+use crate::emitter::Emitter;
+use crate::rng::PhotonRng;
+use crate::shard::Shard;
+use crate::stats::{Counts, LightStats, RunStats};
+use crate::trace::{Caustic, Fate, trace_photon};
+
+/// Photons per batch: traced in parallel, then written before the next batch starts.
+pub const BATCH: u64 = 1 << 16;
+/// Photons per parallel task within a batch.
+const TASK: u64 = 1 << 10;
+
+/// What to trace.
+#[derive(Clone, Debug)]
+pub struct Options {
+    /// Photons of the whole run (all shards).
+    pub photons: u64,
+    pub seed: u64,
+    pub shard: Shard,
+    /// Emit over the whole sphere instead of aiming at the specular objects (the unbiasedness
+    /// reference; much slower to converge).
+    pub uniform_emission: bool,
+}
+
+/// Traces photons `range` (global numbers) and appends the caustic photons in order.
+pub fn trace_range(
+    scene: &Scene,
+    emitter: &Emitter,
+    seed: u64,
+    range: Range<u64>,
+    out: &mut Vec<Caustic>,
+) -> Counts {
+    let mut counts = Counts::default();
+    for k in range {
+        counts.emitted += 1;
+        let mut rng = PhotonRng::new(seed, k);
+        let Some(e) = emitter.emit(scene, k, &mut rng) else {
+            counts.absorbed += 1;
+            continue;
+        };
+        match trace_photon(scene, e.origin, e.direction, e.power, &mut rng) {
+            Fate::Stored(c) => {
+                counts.stored += 1;
+                out.push(c);
+            }
+            Fate::Absorbed => counts.absorbed += 1,
+            Fate::Escaped => counts.escaped += 1,
+            Fate::Direct => counts.direct += 1,
+            Fate::Capped => counts.capped += 1,
+        }
+    }
+    counts
+}
+
+/// Traces `range` in parallel tasks, results in photon order (independent of the thread count).
+pub fn trace_batch(
+    scene: &Scene,
+    emitter: &Emitter,
+    seed: u64,
+    range: Range<u64>,
+) -> (Vec<Caustic>, Counts) {
+    let tasks = (range.end - range.start).div_ceil(TASK);
+    let parts: Vec<(Vec<Caustic>, Counts)> = (0..tasks)
+        .into_par_iter()
+        .map(|t| {
+            let start = range.start + t * TASK;
+            let end = (start + TASK).min(range.end);
+            let mut out = Vec::new();
+            let counts = trace_range(scene, emitter, seed, start..end, &mut out);
+            (out, counts)
+        })
+        .collect();
+    let mut counts = Counts::default();
+    let mut all = Vec::with_capacity(parts.iter().map(|p| p.0.len()).sum());
+    for (part, c) in parts {
+        all.extend(part);
+        counts += c;
+    }
+    (all, counts)
+}
+
+/// Traces the shard and writes its photon stream to `w`; `progress` is told the number of
+/// photons done after each batch. Returns the statistics (and the writer).
+pub fn run<W: Write>(
+    scene: &Scene,
+    scene_name: &str,
+    scene_hash: u64,
+    opts: &Options,
+    w: W,
+    progress: &mut dyn FnMut(u64),
+) -> Result<(W, RunStats), MapError> {
+    let start = Instant::now();
+    let emitter = Emitter::new(scene, opts.photons, opts.uniform_emission);
+    let range = opts.shard.range(opts.photons);
+    let info = StreamInfo {
+        scene_hash,
+        seed: opts.seed,
+        shard: (opts.shard.index, opts.shard.count),
+        tool: format!("photon-trace {}", env!("CARGO_PKG_VERSION")),
+    };
+    let mut writer = StreamWriter::new(w, info)?;
+    let mut counts = Counts::default();
+    // No specular object (or no light): no caustic is possible; the shard's photons are
+    // accounted for as emitted so that merged maps still normalise by the whole run.
+    let possible = scene.has_specular() && emitter.lights.iter().any(|l| !l.aim.is_empty());
+    if possible {
+        let mut at = range.start;
+        let mut records: Vec<Photon> = Vec::new();
+        while at < range.end {
+            let end = (at + BATCH).min(range.end);
+            let (caustics, c) = trace_batch(scene, &emitter, opts.seed, at..end);
+            records.clear();
+            records.extend(
+                caustics
+                    .iter()
+                    .map(|c| Photon::new(c.position, c.power, c.incoming)),
+            );
+            writer.push_all(&records)?;
+            counts += c;
+            at = end;
+            progress(at - range.start);
+        }
+    } else {
+        counts.emitted = range.end - range.start;
+        counts.absorbed = counts.emitted;
+    }
+    let w = writer.finish(counts.emitted)?;
+    let seconds = start.elapsed().as_secs_f64();
+    let stats = RunStats {
+        scene: scene_name.to_string(),
+        seed: opts.seed,
+        shard: opts.shard.to_string(),
+        photons_total: opts.photons,
+        photons_emitted: counts.emitted,
+        photons_stored: counts.stored,
+        photons_absorbed: counts.absorbed,
+        photons_escaped: counts.escaped,
+        photons_direct: counts.direct,
+        photons_capped: counts.capped,
+        seconds,
+        photons_per_second: if seconds > 0.0 {
+            counts.emitted as f64 / seconds
+        } else {
+            0.0
+        },
+        threads: rayon::current_num_threads(),
+        lights: emitter
+            .lights
+            .iter()
+            .map(|l| LightStats {
+                name: l.name.clone(),
+                photons: l.range.end - l.range.start,
+                cone_solid_angle: l.aim.total_solid_angle(),
+            })
+            .collect(),
+    };
+    Ok((w, stats))
+}

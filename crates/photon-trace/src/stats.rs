@@ -1,0 +1,82 @@
+//! What happened to the photons of a run: the counts printed to stderr and written by `--stats`.
+
+use std::ops::AddAssign;
+
+use serde::Serialize;
+
+/// The fate of every emitted photon; `emitted` is the sum of the others.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize)]
+pub struct Counts {
+    /// Photons emitted (the samples of the light's emission, whatever became of them).
+    pub emitted: u64,
+    /// Stored on a receiver after at least one specular bounce (paths L S+ D).
+    pub stored: u64,
+    /// Ended by Russian roulette, a black surface, or emitted with zero power.
+    pub absorbed: u64,
+    /// Left the scene.
+    pub escaped: u64,
+    /// Reached a receiver with no specular bounce before: direct light, not a caustic.
+    pub direct: u64,
+    /// Stopped by the bounce cap (a safety net; should be rare).
+    pub capped: u64,
+}
+
+impl AddAssign for Counts {
+    fn add_assign(&mut self, o: Counts) {
+        self.emitted += o.emitted;
+        self.stored += o.stored;
+        self.absorbed += o.absorbed;
+        self.escaped += o.escaped;
+        self.direct += o.direct;
+        self.capped += o.capped;
+    }
+}
+
+/// Per-light emission summary.
+#[derive(Clone, Debug, Serialize)]
+pub struct LightStats {
+    pub name: String,
+    /// Photons of the whole run (all shards) emitted by this light.
+    pub photons: u64,
+    /// Sum of the solid angles of the cones aimed at the specular objects (sr; an upper bound
+    /// of the union's solid angle; 4 pi for uniform emission).
+    pub cone_solid_angle: f64,
+}
+
+/// The `--stats` JSON document.
+#[derive(Clone, Debug, Serialize)]
+pub struct RunStats {
+    pub scene: String,
+    pub seed: u64,
+    pub shard: String,
+    /// Photons of the whole run (all shards together).
+    pub photons_total: u64,
+    pub photons_emitted: u64,
+    pub photons_stored: u64,
+    pub photons_absorbed: u64,
+    pub photons_escaped: u64,
+    pub photons_direct: u64,
+    pub photons_capped: u64,
+    pub seconds: f64,
+    pub photons_per_second: f64,
+    pub threads: usize,
+    pub lights: Vec<LightStats>,
+}
+
+impl RunStats {
+    /// The summary line printed to stderr.
+    pub fn summary(&self) -> String {
+        format!(
+            "photon-trace: {} emitted, {} stored, {} absorbed, {} escaped, {} direct, {} capped in {:.2} s ({:.0} photons/s, {} threads)",
+            self.photons_emitted,
+            self.photons_stored,
+            self.photons_absorbed,
+            self.photons_escaped,
+            self.photons_direct,
+            self.photons_capped,
+            self.seconds,
+            self.photons_per_second,
+            self.threads
+        )
+    }
+}
