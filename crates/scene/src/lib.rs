@@ -1,1 +1,43 @@
-//! scene
+//! The scene library shared by the photon tracer and the renderer: glTF 2.0 loading (meshes,
+//! cameras, KHR_lights_punctual lights, the material mapping of SCENES.md), ray casting over an
+//! obvhs CWBVH with scale-independent self-intersection avoidance, and the materials of the
+//! paper: perfect mirror, smooth dielectric (with nested media), Lambert and Schlick.
+//!
+//! ```no_run
+//! use scene::{Scene, Ray};
+//! let scene = Scene::load(std::path::Path::new("scenes/ring.gltf")).unwrap();
+//! let camera = &scene.cameras[0];
+//! let ray = camera.ray(320.0, 240.0);
+//! if let Some(hit) = scene.intersect(&ray) {
+//!     let material = scene.material(&hit);
+//!     let reflected = scene::reflect(ray.direction, hit.shading_normal);
+//!     let next = hit.spawn_ray(reflected);
+//!     # let _ = (material, next);
+//! }
+//! ```
+
+mod bvh;
+pub mod camera;
+pub mod dielectric;
+mod error;
+pub mod geometry;
+pub mod lambert;
+pub mod light;
+mod load;
+pub mod material;
+pub mod medium;
+pub mod mirror;
+pub mod offset;
+pub mod ray;
+mod scene;
+pub mod schlick;
+
+pub use camera::Camera;
+pub use error::SceneError;
+pub use geometry::TriangleDesc;
+pub use light::{Light, LightKind};
+pub use material::Material;
+pub use medium::{Interface, Medium, MediumStack};
+pub use mirror::reflect;
+pub use ray::Ray;
+pub use scene::{Hit, Scene, SpecularObject};

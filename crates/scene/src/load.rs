@@ -1,0 +1,479 @@
+//! glTF 2.0 loading: the default scene's triangle primitives under their node transforms,
+//! perspective cameras, KHR_lights_punctual point and spot lights, and the materials mapped as
+//! SCENES.md says.
+
+use std::collections::BTreeSet;
+use std::path::Path;
+
+use glam::{Mat3, Mat4, Vec3};
+use gltf::accessor::{DataType, Dimensions};
+use gltf::json::validation::Validate;
+
+use crate::camera::DEFAULT_WIDTH;
+use crate::geometry::{self, Rejected, TriangleDesc};
+use crate::light::LUMENS_PER_WATT;
+use crate::material::{MaterialDesc, map_material};
+use crate::{Camera, Light, LightKind, Scene, SceneError};
+
+/// Extensions this loader understands; any other in `extensionsRequired` is an error.
+pub const SUPPORTED_EXTENSIONS: &[&str] = &[
+    "KHR_lights_punctual",
+    "KHR_materials_transmission",
+    "KHR_materials_ior",
+    "KHR_materials_volume",
+];
+
+/// Warnings, each text once, in the order first met.
+#[derive(Default)]
+struct Warnings(Vec<String>);
+
+impl Warnings {
+    fn push(&mut self, w: String) {
+        if !self.0.contains(&w) {
+            self.0.push(w);
+        }
+    }
+}
+
+pub fn load(path: &Path) -> Result<Scene, SceneError> {
+    let err = |m: String| SceneError::new(path, m);
+    let bytes = std::fs::read(path).map_err(|e| err(format!("cannot read: {e}")))?;
+    let gltf = gltf::Gltf::from_slice_without_validation(&bytes)
+        .map_err(|e| err(format!("not a valid glTF file: {e}")))?;
+    let root = gltf.document.as_json();
+    for ext in &root.extensions_required {
+        if !SUPPORTED_EXTENSIONS.contains(&ext.as_str()) {
+            return Err(err(format!("required extension {ext} is not supported")));
+        }
+    }
+    // gltf's own validation, except its list of required extensions (which lacks
+    // KHR_materials_volume): ours is checked above.
+    let mut invalid = Vec::new();
+    root.validate(root, gltf::json::Path::new, &mut |p, e| {
+        let p = p();
+        if !p.as_str().starts_with("extensionsRequired") {
+            invalid.push(format!("{p}: {e}"));
+        }
+    });
+    if let Some(first) = invalid.first() {
+        return Err(err(format!("invalid glTF: {first}")));
+    }
+    let base = path.parent().unwrap_or(Path::new("."));
+    let buffers = gltf::import_buffers(&gltf.document, Some(base), gltf.blob.clone())
+        .map_err(|e| err(format!("buffer: {}", buffer_error(&e))))?;
+    let doc = &gltf.document;
+
+    let mut warnings = Warnings::default();
+    for ext in doc.extensions_used() {
+        if !SUPPORTED_EXTENSIONS.contains(&ext) {
+            warnings.push(format!("extension {ext} ignored"));
+        }
+    }
+
+    // Materials, plus one for primitives without a material (the glTF default material).
+    let mut materials = Vec::new();
+    for m in doc.materials() {
+        let name = m
+            .name()
+            .map_or_else(|| format!("{}", m.index().unwrap_or(0)), str::to_string);
+        let (mat, w) = map_material(&describe(&m, &mut warnings))
+            .map_err(|e| err(format!("material {name}: {e}")))?;
+        for w in w {
+            warnings.push(format!("material {name}: {w}"));
+        }
+        materials.push(mat);
+    }
+    let default_material = materials.len() as u32;
+    materials.push(map_material(&MaterialDesc::default()).map_err(err)?.0);
+
+    let scene = doc
+        .default_scene()
+        .or_else(|| doc.scenes().next())
+        .ok_or_else(|| err("no scene, so no triangles".into()))?;
+
+    let mut triangles = Vec::new();
+    let mut cameras = Vec::new();
+    let mut lights = Vec::new();
+    let mut degenerate = 0usize;
+    let mut object = 0u32;
+    let mut seen = BTreeSet::new();
+    let mut stack: Vec<(gltf::Node, Mat4)> = scene.nodes().map(|n| (n, Mat4::IDENTITY)).collect();
+    stack.reverse();
+    while let Some((node, parent)) = stack.pop() {
+        if !seen.insert(node.index()) {
+            return Err(err(format!(
+                "node {} is reached twice (a cycle or a shared node)",
+                node.index()
+            )));
+        }
+        let world = parent * Mat4::from_cols_array_2d(&node.transform().matrix());
+        let node_name = node.name().map(str::to_string);
+        if let Some(mesh) = node.mesh() {
+            for prim in mesh.primitives() {
+                let mut added = Vec::new();
+                degenerate += read_primitive(&prim, world, &buffers, &mut added, &mut warnings)
+                    .map_err(|m| {
+                        err(format!(
+                            "mesh {} primitive {}: {m}",
+                            mesh.index(),
+                            prim.index()
+                        ))
+                    })?;
+                let mat = prim
+                    .material()
+                    .index()
+                    .map_or(default_material, |i| i as u32);
+                for t in &mut added {
+                    t.material = mat;
+                    t.object = object;
+                }
+                object += 1;
+                triangles.extend(added);
+            }
+        }
+        if let Some(cam) = node.camera() {
+            match read_camera(&cam, world, node_name.clone(), cameras.len()) {
+                Ok(c) => cameras.push(c),
+                Err(w) => warnings.push(w),
+            }
+        }
+        if let Some(light) = node.light() {
+            match read_light(root, &light, world, node_name.clone(), lights.len()) {
+                Ok(l) => lights.push(l),
+                Err(w) => warnings.push(w),
+            }
+        }
+        let mut children: Vec<_> = node.children().map(|c| (c, world)).collect();
+        children.reverse();
+        stack.extend(children);
+    }
+    if triangles.is_empty() {
+        return Err(err("no triangles in the default scene".into()));
+    }
+    if degenerate > 0 {
+        warnings.push(format!(
+            "{degenerate} degenerate (zero-area) triangles dropped"
+        ));
+    }
+    let mut s = Scene::from_triangles(path, triangles, materials, lights, cameras)?;
+    s.degenerate = degenerate;
+    s.warnings = warnings.0;
+    Ok(s)
+}
+
+fn buffer_error(e: &gltf::Error) -> String {
+    match e {
+        gltf::Error::BufferLength {
+            buffer,
+            expected,
+            actual,
+        } => {
+            format!("buffer {buffer} is short: {actual} bytes of {expected}")
+        }
+        gltf::Error::Io(e) => format!("missing or unreadable: {e}"),
+        e => e.to_string(),
+    }
+}
+
+fn describe(m: &gltf::Material, warnings: &mut Warnings) -> MaterialDesc {
+    let pbr = m.pbr_metallic_roughness();
+    let c = pbr.base_color_factor();
+    // The gltf crate fills absent factors with the glTF defaults (baseColor 1, metallic 1,
+    // roughness 1), the same the mapping uses.
+    let mut d = MaterialDesc {
+        base_color: Some(Vec3::new(c[0], c[1], c[2])),
+        metallic: Some(pbr.metallic_factor()),
+        roughness: Some(pbr.roughness_factor()),
+        transmission: m.transmission().map(|t| t.transmission_factor()),
+        ior: m.ior(),
+        attenuation: m
+            .volume()
+            .map(|v| (Vec3::from(v.attenuation_color()), v.attenuation_distance())),
+        ..Default::default()
+    };
+    if let Some(o) = extras_object(m.extras()) {
+        d.schlick_sigma = o.get("schlick_sigma").and_then(|v| v.as_f64());
+        d.priority = o.get("priority").and_then(|v| v.as_i64());
+    }
+    if pbr.base_color_texture().is_some() {
+        warnings.push("base colour textures ignored (baseColorFactor used)".into());
+    }
+    if pbr.metallic_roughness_texture().is_some() {
+        warnings.push("metallic-roughness textures ignored".into());
+    }
+    if m.normal_texture().is_some() {
+        warnings.push("normal textures ignored".into());
+    }
+    if m.occlusion_texture().is_some() {
+        warnings.push("occlusion textures ignored".into());
+    }
+    if m.emissive_texture().is_some() || m.emissive_factor() != [0.0; 3] {
+        warnings.push("emission ignored (lights are KHR_lights_punctual only)".into());
+    }
+    if m.transmission()
+        .is_some_and(|t| t.transmission_texture().is_some())
+    {
+        warnings.push("transmission textures ignored".into());
+    }
+    if let Some(others) = m.extensions() {
+        for k in others.keys() {
+            if !SUPPORTED_EXTENSIONS.contains(&k.as_str()) {
+                warnings.push(format!("extension {k} ignored"));
+            }
+        }
+    }
+    d
+}
+
+fn read_primitive(
+    prim: &gltf::Primitive,
+    world: Mat4,
+    buffers: &[gltf::buffer::Data],
+    out: &mut Vec<TriangleDesc>,
+    warnings: &mut Warnings,
+) -> Result<usize, String> {
+    use gltf::mesh::Mode;
+    let mode = prim.mode();
+    if !matches!(
+        mode,
+        Mode::Triangles | Mode::TriangleStrip | Mode::TriangleFan
+    ) {
+        warnings.push(format!(
+            "primitives of mode {mode:?} ignored (not triangles)"
+        ));
+        return Ok(0);
+    }
+    let pos_acc = prim
+        .get(&gltf::Semantic::Positions)
+        .ok_or("no POSITION attribute")?;
+    check_vec3_f32(&pos_acc, "POSITION")?;
+    let reader = prim.reader(|b| buffers.get(b.index()).map(|d| &d.0[..]));
+    let positions: Vec<Vec3> = reader
+        .read_positions()
+        .ok_or("POSITION accessor reaches past the end of its buffer")?
+        .map(Vec3::from)
+        .collect();
+    if positions.len() != pos_acc.count() {
+        return Err("POSITION accessor reaches past the end of its buffer".into());
+    }
+    let normals: Option<Vec<Vec3>> = match prim.get(&gltf::Semantic::Normals) {
+        Some(acc) => {
+            check_vec3_f32(&acc, "NORMAL")?;
+            let n: Vec<Vec3> = reader
+                .read_normals()
+                .ok_or("NORMAL accessor reaches past the end of its buffer")?
+                .map(Vec3::from)
+                .collect();
+            if n.len() != positions.len() {
+                return Err(format!(
+                    "{} normals for {} positions",
+                    n.len(),
+                    positions.len()
+                ));
+            }
+            Some(n)
+        }
+        None => None,
+    };
+    let colors: Option<Vec<Vec3>> = match reader.read_colors(0) {
+        Some(c) => {
+            let c: Vec<Vec3> = c.into_rgb_f32().map(Vec3::from).collect();
+            if c.len() != positions.len() {
+                return Err(format!(
+                    "{} colours for {} positions",
+                    c.len(),
+                    positions.len()
+                ));
+            }
+            Some(c)
+        }
+        None if prim.get(&gltf::Semantic::Colors(0)).is_some() => {
+            return Err("COLOR_0 accessor reaches past the end of its buffer".into());
+        }
+        None => None,
+    };
+    let indices: Vec<u32> = match prim.indices() {
+        Some(acc) => {
+            let idx: Vec<u32> = reader
+                .read_indices()
+                .ok_or("index accessor reaches past the end of its buffer")?
+                .into_u32()
+                .collect();
+            if idx.len() != acc.count() {
+                return Err("index accessor reaches past the end of its buffer".into());
+            }
+            if let Some(&bad) = idx.iter().find(|&&i| i as usize >= positions.len()) {
+                return Err(format!(
+                    "index {bad} out of range of {} vertices",
+                    positions.len()
+                ));
+            }
+            idx
+        }
+        None => (0..positions.len() as u32).collect(),
+    };
+    let corners: Vec<[u32; 3]> = match mode {
+        Mode::Triangles => indices
+            .chunks_exact(3)
+            .map(|c| [c[0], c[1], c[2]])
+            .collect(),
+        Mode::TriangleStrip => (2..indices.len())
+            .map(|i| {
+                // Every other triangle of a strip is wound backwards.
+                if i % 2 == 0 {
+                    [indices[i - 2], indices[i - 1], indices[i]]
+                } else {
+                    [indices[i - 1], indices[i - 2], indices[i]]
+                }
+            })
+            .collect(),
+        _ => (2..indices.len())
+            .map(|i| [indices[0], indices[i - 1], indices[i]])
+            .collect(),
+    };
+    let normal_matrix = Mat3::from_mat4(world).inverse().transpose();
+    // A mirroring transform turns counter-clockwise into clockwise: swap to keep the front.
+    let flip = Mat3::from_mat4(world).determinant() < 0.0;
+    let mut degenerate = 0;
+    for c in corners {
+        let c = if flip { [c[0], c[2], c[1]] } else { c };
+        let p = c.map(|i| world.transform_point3(positions[i as usize]));
+        match geometry::check(&p) {
+            Ok(_) => {}
+            Err(Rejected::Degenerate) => {
+                degenerate += 1;
+                continue;
+            }
+            Err(Rejected::NotFinite) => {
+                let raw = c.map(|i| positions[i as usize]);
+                let what = if raw.iter().all(|v| v.is_finite()) {
+                    "transformed to NaN or infinity by its node transform"
+                } else {
+                    "NaN or infinite"
+                };
+                return Err(format!("vertex position {what} (vertices {c:?})"));
+            }
+        }
+        out.push(TriangleDesc {
+            positions: p,
+            normals: normals
+                .as_ref()
+                .map(|n| c.map(|i| (normal_matrix * n[i as usize]).normalize_or_zero())),
+            colors: colors.as_ref().map(|col| c.map(|i| col[i as usize])),
+            material: 0,
+            object: 0,
+        });
+    }
+    Ok(degenerate)
+}
+
+fn check_vec3_f32(acc: &gltf::Accessor, what: &str) -> Result<(), String> {
+    if acc.data_type() != DataType::F32 || acc.dimensions() != Dimensions::Vec3 {
+        return Err(format!(
+            "{what} is {:?} {:?}, not float VEC3 (quantised meshes are not supported)",
+            acc.data_type(),
+            acc.dimensions()
+        ));
+    }
+    Ok(())
+}
+
+fn extras_object(x: &gltf::json::Extras) -> Option<serde_json::Map<String, serde_json::Value>> {
+    match serde_json::from_str::<serde_json::Value>(x.as_ref()?.get()) {
+        Ok(serde_json::Value::Object(o)) => Some(o),
+        _ => None,
+    }
+}
+
+fn read_camera(
+    cam: &gltf::Camera,
+    world: Mat4,
+    node_name: Option<String>,
+    index: usize,
+) -> Result<Camera, String> {
+    let gltf::camera::Projection::Perspective(p) = cam.projection() else {
+        return Err("orthographic cameras ignored".into());
+    };
+    let (_, rotation, position) = world.to_scale_rotation_translation();
+    let name = node_name
+        .or_else(|| cam.name().map(str::to_string))
+        .unwrap_or_else(|| format!("camera{index}"));
+    let aspect = p
+        .aspect_ratio()
+        .filter(|a| a.is_finite() && *a > 0.0)
+        .unwrap_or(4.0 / 3.0);
+    let mut width = DEFAULT_WIDTH;
+    let mut height = ((DEFAULT_WIDTH as f32 / aspect).round() as u32).max(1);
+    if let Some(o) = extras_object(cam.extras()) {
+        let dim = |k: &str| {
+            o.get(k)
+                .and_then(|v| v.as_u64())
+                .filter(|&v| v > 0 && v <= 1 << 16)
+        };
+        if let (Some(w), Some(h)) = (dim("width"), dim("height")) {
+            (width, height) = (w as u32, h as u32);
+        }
+    }
+    let yfov = p.yfov();
+    if !(yfov.is_finite() && yfov > 0.0 && yfov < std::f32::consts::PI) || !position.is_finite() {
+        return Err(format!("camera {name} ignored: bad yfov or transform"));
+    }
+    Ok(Camera {
+        name,
+        position,
+        rotation: rotation.normalize(),
+        yfov,
+        width,
+        height,
+    })
+}
+
+fn read_light(
+    root: &gltf::json::Root,
+    light: &gltf::khr_lights_punctual::Light,
+    world: Mat4,
+    node_name: Option<String>,
+    index: usize,
+) -> Result<Light, String> {
+    use gltf::json::extensions::scene::khr_lights_punctual as k;
+    let name = node_name
+        .or_else(|| light.name().map(str::to_string))
+        .unwrap_or_else(|| format!("light{index}"));
+    let json = root
+        .extensions
+        .as_ref()
+        .and_then(|e| e.khr_lights_punctual.as_ref())
+        .and_then(|l| l.lights.get(light.index()))
+        .ok_or_else(|| format!("light {name} ignored: not in KHR_lights_punctual"))?;
+    let intensity = Vec3::from(light.color()) * light.intensity() / LUMENS_PER_WATT;
+    if !intensity.is_finite() || intensity.min_element() < 0.0 {
+        return Err(format!("light {name} ignored: bad intensity or colour"));
+    }
+    let position = world.transform_point3(Vec3::ZERO);
+    let kind = match (json.type_, json.spot.as_ref()) {
+        (gltf::json::validation::Checked::Valid(k::Type::Point), _) => LightKind::Point,
+        (gltf::json::validation::Checked::Valid(k::Type::Spot), Some(s)) => {
+            let direction = world.transform_vector3(-Vec3::Z).normalize_or_zero();
+            if direction == Vec3::ZERO {
+                return Err(format!("light {name} ignored: degenerate transform"));
+            }
+            let outer = s.outer_cone_angle.clamp(0.0, std::f32::consts::FRAC_PI_2);
+            let inner = s.inner_cone_angle.clamp(0.0, outer);
+            LightKind::Spot {
+                direction,
+                cos_inner: inner.cos(),
+                cos_outer: outer.cos(),
+            }
+        }
+        _ => return Err("directional lights ignored (only point and spot lights)".into()),
+    };
+    if !position.is_finite() {
+        return Err(format!("light {name} ignored: bad transform"));
+    }
+    Ok(Light {
+        name,
+        position,
+        intensity,
+        kind,
+    })
+}

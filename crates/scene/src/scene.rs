@@ -1,0 +1,290 @@
+//! The scene: triangles in a BVH, materials, lights and cameras, and the ray queries.
+
+use std::path::Path;
+
+use glam::{Vec2, Vec3};
+
+use crate::geometry::{self, Geometry, Rejected, TriangleDesc};
+use crate::{Camera, Light, Material, Ray, SceneError, bvh, offset};
+
+/// A ray's closest intersection.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Hit {
+    pub t: f32,
+    /// Recomputed from the barycentrics (more accurate than origin + t direction).
+    pub position: Vec3,
+    /// Unit face normal, on the front side (the side the shading normals point to; for a
+    /// dielectric, outside). Not flipped towards the ray.
+    pub geometric_normal: Vec3,
+    /// Unit interpolated vertex normal (the face normal without NORMAL data). Not flipped.
+    pub shading_normal: Vec3,
+    /// Weights of the triangle's second and third vertices.
+    pub barycentrics: Vec2,
+    /// Index of the triangle in the scene's (BVH) order.
+    pub primitive: u32,
+    /// Index into `Scene::materials`.
+    pub material: u32,
+    /// Interpolated COLOR_0, or white.
+    pub color: Vec3,
+    /// Absolute floating-point error bound of `position`, used by [`Hit::spawn`].
+    pub error: f32,
+}
+
+impl Hit {
+    /// The origin for a ray leaving the hit in `direction`: offset along the geometric normal to
+    /// the side `direction` points to, by the position's error bound (scale-independent).
+    pub fn spawn(&self, direction: Vec3) -> Vec3 {
+        offset::offset_origin(self.position, self.geometric_normal, self.error, direction)
+    }
+
+    /// A ray from the hit in the unit `direction`.
+    pub fn spawn_ray(&self, direction: Vec3) -> Ray {
+        Ray::new(self.spawn(direction), direction)
+    }
+
+    /// A shadow segment from the hit towards the point `target` (ends at the target).
+    pub fn spawn_to(&self, target: Vec3) -> Ray {
+        let d = target - self.position;
+        let origin = self.spawn(d);
+        let to = target - origin;
+        let len = to.length();
+        Ray::segment(origin, to / len, len)
+    }
+
+    /// Whether `direction` (a travel direction) arrives on the front side of the surface.
+    pub fn is_front(&self, direction: Vec3) -> bool {
+        direction.dot(self.geometric_normal) < 0.0
+    }
+}
+
+/// One mesh primitive instance of specular material: where the photon tracer aims.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SpecularObject {
+    pub min: Vec3,
+    pub max: Vec3,
+    /// Bounding sphere (centre of the box, radius to the farthest vertex).
+    pub center: Vec3,
+    pub radius: f32,
+    pub material: u32,
+    pub triangles: u32,
+}
+
+/// A loaded scene.
+pub struct Scene {
+    pub cameras: Vec<Camera>,
+    pub lights: Vec<Light>,
+    pub materials: Vec<Material>,
+    pub(crate) geometry: Geometry,
+    pub(crate) warnings: Vec<String>,
+    pub(crate) specular: Vec<SpecularObject>,
+    pub(crate) bounds: (Vec3, Vec3),
+    pub(crate) degenerate: usize,
+}
+
+impl Scene {
+    /// Loads a glTF 2.0 scene (`.gltf` with its buffers, or `.glb`).
+    pub fn load(path: &Path) -> Result<Scene, SceneError> {
+        crate::load::load(path)
+    }
+
+    /// A scene from world-space triangles (tests, benchmarks, generated geometry). Triangles
+    /// with non-finite coordinates are an error, degenerate ones are dropped and counted.
+    pub fn from_triangles(
+        name: &Path,
+        triangles: Vec<TriangleDesc>,
+        materials: Vec<Material>,
+        lights: Vec<Light>,
+        cameras: Vec<Camera>,
+    ) -> Result<Scene, SceneError> {
+        let mut kept = Vec::with_capacity(triangles.len());
+        let mut degenerate = 0;
+        for (i, t) in triangles.into_iter().enumerate() {
+            match geometry::check(&t.positions) {
+                Ok(_) => kept.push(t),
+                Err(Rejected::Degenerate) => degenerate += 1,
+                Err(Rejected::NotFinite) => {
+                    return Err(SceneError::new(
+                        name,
+                        format!("triangle {i} has a NaN or infinite vertex"),
+                    ));
+                }
+            }
+            if let Some(t) = kept.last()
+                && t.material as usize >= materials.len()
+            {
+                return Err(SceneError::new(
+                    name,
+                    format!("triangle {i} has no material {}", t.material),
+                ));
+            }
+        }
+        if kept.is_empty() {
+            return Err(SceneError::new(name, "no triangles"));
+        }
+        let specular = specular_objects(&kept, &materials);
+        let mut lo = Vec3::splat(f32::INFINITY);
+        let mut hi = Vec3::splat(f32::NEG_INFINITY);
+        for t in &kept {
+            for p in t.positions {
+                lo = lo.min(p);
+                hi = hi.max(p);
+            }
+        }
+        let geometry = Geometry::build(&kept).expect("non-empty");
+        Ok(Scene {
+            cameras,
+            lights,
+            materials,
+            geometry,
+            warnings: Vec::new(),
+            specular,
+            bounds: (lo, hi),
+            degenerate,
+        })
+    }
+
+    /// Warnings about parts of the file that are ignored, each once.
+    pub fn warnings(&self) -> &[String] {
+        &self.warnings
+    }
+
+    /// Number of triangles kept.
+    pub fn triangle_count(&self) -> usize {
+        self.geometry.len()
+    }
+
+    /// Number of zero-area triangles dropped.
+    pub fn degenerate_triangles(&self) -> usize {
+        self.degenerate
+    }
+
+    /// Closest hit with t in (0, ray.t_max).
+    #[inline]
+    pub fn intersect(&self, ray: &Ray) -> Option<Hit> {
+        let g = &self.geometry;
+        let (id, t) = bvh::closest(&g.bvh, &g.triangles, ray)?;
+        Some(self.hit_record(ray, id, t))
+    }
+
+    /// The raw obvhs closest hit, (primitive, t), without the hit record: the baseline the
+    /// benchmarks compare [`Scene::intersect`] with.
+    #[inline]
+    pub fn intersect_raw(&self, ray: &Ray) -> Option<(u32, f32)> {
+        bvh::closest(&self.geometry.bvh, &self.geometry.triangles, ray)
+    }
+
+    /// Whether anything is hit with t in (0, ray.t_max): shadow rays.
+    #[inline]
+    pub fn occluded(&self, ray: &Ray) -> bool {
+        bvh::any(&self.geometry.bvh, &self.geometry.triangles, ray)
+    }
+
+    fn hit_record(&self, ray: &Ray, id: u32, t: f32) -> Hit {
+        let g = &self.geometry;
+        let i = id as usize;
+        let tri = &g.triangles[i];
+        let (v0, v1, v2) = (Vec3::from(tri.v0), Vec3::from(tri.v1), Vec3::from(tri.v2));
+        // Moeller-Trumbore once more for the barycentrics of the one triangle hit.
+        let e1 = v1 - v0;
+        let e2 = v2 - v0;
+        let pv = ray.direction.cross(e2);
+        let inv = 1.0 / e1.dot(pv);
+        let s = ray.origin - v0;
+        let mut u = s.dot(pv) * inv;
+        let mut v = ray.direction.dot(s.cross(e1)) * inv;
+        if !(u.is_finite() && v.is_finite()) {
+            (u, v) = (1.0 / 3.0, 1.0 / 3.0);
+        }
+        u = u.clamp(0.0, 1.0);
+        v = v.clamp(0.0, 1.0);
+        if u + v > 1.0 {
+            let k = 1.0 / (u + v);
+            u *= k;
+            v *= k;
+        }
+        let w = 1.0 - u - v;
+        let position = v0 + e1 * u + e2 * v;
+        let ng = g.normals_geometric[i];
+        let n = &g.normals_shading[i];
+        let shading_normal = (n[0] * w + n[1] * u + n[2] * v).normalize_or(ng);
+        let color = match g.colors.get(i) {
+            Some(c) => c[0] * w + c[1] * u + c[2] * v,
+            None => Vec3::ONE,
+        };
+        Hit {
+            t,
+            position,
+            geometric_normal: ng,
+            shading_normal,
+            barycentrics: Vec2::new(u, v),
+            primitive: id,
+            material: g.materials[i],
+            color,
+            error: offset::position_error(v0, v1, v2),
+        }
+    }
+
+    /// Axis-aligned bounds of all triangles.
+    pub fn bounds(&self) -> (Vec3, Vec3) {
+        self.bounds
+    }
+
+    /// One entry per mesh primitive instance of specular material.
+    pub fn specular_objects(&self) -> &[SpecularObject] {
+        &self.specular
+    }
+
+    pub fn has_specular(&self) -> bool {
+        !self.specular.is_empty()
+    }
+
+    pub fn material(&self, hit: &Hit) -> &Material {
+        &self.materials[hit.material as usize]
+    }
+
+    /// A camera by name, or by index written as a number.
+    pub fn camera(&self, key: &str) -> Option<&Camera> {
+        self.cameras
+            .iter()
+            .find(|c| c.name == key)
+            .or_else(|| key.parse::<usize>().ok().and_then(|i| self.cameras.get(i)))
+    }
+}
+
+fn specular_objects(tris: &[TriangleDesc], materials: &[Material]) -> Vec<SpecularObject> {
+    let specular = || {
+        tris.iter()
+            .filter(|t| materials[t.material as usize].is_specular())
+    };
+    let mut index = std::collections::BTreeMap::new();
+    let mut out: Vec<SpecularObject> = Vec::new();
+    for t in specular() {
+        let k = *index.entry(t.object).or_insert_with(|| {
+            out.push(SpecularObject {
+                min: Vec3::splat(f32::INFINITY),
+                max: Vec3::splat(f32::NEG_INFINITY),
+                center: Vec3::ZERO,
+                radius: 0.0,
+                material: t.material,
+                triangles: 0,
+            });
+            out.len() - 1
+        });
+        let o = &mut out[k];
+        for p in t.positions {
+            o.min = o.min.min(p);
+            o.max = o.max.max(p);
+        }
+        o.triangles += 1;
+    }
+    for o in &mut out {
+        o.center = 0.5 * (o.min + o.max);
+    }
+    for t in specular() {
+        let o = &mut out[index[&t.object]];
+        for p in t.positions {
+            o.radius = o.radius.max((p - o.center).length());
+        }
+    }
+    out
+}
