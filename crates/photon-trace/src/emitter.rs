@@ -93,3 +93,119 @@ impl Emitter {
         })
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use scene::{LightKind, Material, TriangleDesc};
+    use std::path::Path;
+
+    /// A glass tetrahedron-ish triangle pair around the origin and the given lights.
+    fn scene_with(lights: Vec<Light>) -> Scene {
+        let t = |p: [Vec3; 3]| TriangleDesc {
+            positions: p,
+            normals: None,
+            colors: None,
+            material: 0,
+            object: 0,
+        };
+        let tris = vec![
+            t([
+                Vec3::new(-0.5, 0.0, 0.0),
+                Vec3::new(0.5, 0.0, 0.0),
+                Vec3::new(0.0, 0.5, 0.0),
+            ]),
+            t([
+                Vec3::new(-0.5, 0.0, 0.0),
+                Vec3::new(0.0, 0.5, 0.0),
+                Vec3::new(0.0, 0.0, 0.5),
+            ]),
+        ];
+        let glass = Material::Dielectric {
+            ior: 1.5,
+            absorption: Vec3::ZERO,
+            priority: 0,
+        };
+        Scene::from_triangles(Path::new("test"), tris, vec![glass], lights, vec![]).unwrap()
+    }
+
+    fn point(name: &str, position: Vec3, i: f32) -> Light {
+        Light {
+            name: name.into(),
+            position,
+            intensity: Vec3::splat(i),
+            kind: LightKind::Point,
+        }
+    }
+
+    #[test]
+    fn photons_split_by_power_and_carry_the_cone_power_normalised_to_one_photon() {
+        let lights = vec![
+            point("a", Vec3::new(0.0, 5.0, 0.0), 1.0),
+            point("b", Vec3::new(4.0, 0.0, 3.0), 3.0),
+        ];
+        let s = scene_with(lights);
+        let total = 10_000;
+        let e = Emitter::new(&s, total, false);
+        assert_eq!(e.lights[0].range, 0..2500);
+        assert_eq!(e.lights[1].range, 2500..10_000);
+        let obj = s.specular_objects()[0];
+        let mut sum = glam::DVec3::ZERO;
+        for k in 0..total {
+            let em = e.emit(&s, k, &mut PhotonRng::new(3, k)).unwrap();
+            let plan = &e.lights[if k < 2500 { 0 } else { 1 }];
+            assert_eq!(em.origin, plan.position);
+            // Inside the cone of the bounding sphere.
+            let to_c = (obj.center - em.origin).normalize();
+            let d = (obj.center - em.origin).length();
+            assert!(em.direction.dot(to_c) >= (1.0 - (obj.radius / d).powi(2)).sqrt() - 1e-6);
+            sum += em.power.as_dvec3();
+        }
+        // sum / P estimates the power the lights send into their cones: exactly, since one
+        // cone per light gives every photon the same weight.
+        let expected: f64 = e
+            .lights
+            .iter()
+            .map(|l| s.lights[l.light].intensity.x as f64 * l.aim.total_solid_angle())
+            .sum();
+        let got = sum.x / total as f64;
+        assert!((got / expected - 1.0).abs() < 1e-5, "{got} vs {expected}");
+    }
+
+    #[test]
+    fn spot_profile_weights_the_power() {
+        // A spot aimed away from the object emits nothing towards it; one aimed at it emits
+        // its on-axis intensity there.
+        let spot = |direction: Vec3| Light {
+            name: "s".into(),
+            position: Vec3::new(0.0, 10.0, 0.0),
+            intensity: Vec3::ONE,
+            kind: LightKind::Spot {
+                direction,
+                cos_inner: 0.5f32.to_radians().cos(),
+                cos_outer: 1.0f32.to_radians().cos(),
+            },
+        };
+        let away = scene_with(vec![spot(Vec3::Y)]);
+        let e = Emitter::new(&away, 100, false);
+        for k in 0..100 {
+            let em = e.emit(&away, k, &mut PhotonRng::new(0, k)).unwrap();
+            assert_eq!(em.power, Vec3::ZERO);
+        }
+        let towards = scene_with(vec![spot(Vec3::NEG_Y)]);
+        let e = Emitter::new(&towards, 1000, false);
+        let lit = (0..1000)
+            .filter(|&k| {
+                e.emit(&towards, k, &mut PhotonRng::new(0, k))
+                    .unwrap()
+                    .power
+                    .x
+                    > 0.0
+            })
+            .count();
+        assert!(
+            lit > 0 && lit < 1000,
+            "{lit} of 1000 photons inside the spot cone"
+        );
+    }
+}

@@ -61,7 +61,7 @@ pub fn trace_photon(
         return Fate::Absorbed;
     }
     let mut power = power;
-    let mut ray = Ray::new(origin, direction);
+    let mut ray = photon_ray(origin, direction);
     let mut media = MediumStack::new();
     let mut specular_bounces = 0u32;
     for _ in 0..MAX_BOUNCES {
@@ -117,7 +117,7 @@ pub fn trace_photon(
                     Interface::False => {
                         // Inside a medium of higher priority: not a boundary, go straight on.
                         cross(&mut media);
-                        ray = Ray::new(hit.spawn(d), d);
+                        ray = photon_ray(hit.spawn(d), d);
                         continue;
                     }
                     Interface::True { eta_i, eta_t } => (eta_i, eta_t),
@@ -149,9 +149,16 @@ pub fn trace_photon(
             }
         };
         specular_bounces += 1;
-        ray = Ray::new(hit.spawn(next), next);
+        ray = photon_ray(hit.spawn(next), next);
     }
     Fate::Capped
+}
+
+/// A ray with negative zeros in the direction turned positive (`-0 + 0 = +0`): the BVH
+/// traversal misses everything for directions with a -0.0 component (seen with obvhs 0.4 on
+/// axis-aligned rays such as `-Vec3::Y`).
+fn photon_ray(origin: Vec3, direction: Vec3) -> Ray {
+    Ray::new(origin, direction + Vec3::ZERO)
 }
 
 /// Mirror reflection about the shading normal, or about the geometric normal when the shading
@@ -162,5 +169,372 @@ fn mirror_direction(d: Vec3, shading: Vec3, geometric: Vec3) -> Vec3 {
         r
     } else {
         reflect(d, geometric)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use scene::{Light, LightKind, TriangleDesc};
+    use std::path::Path;
+
+    /// Two triangles for the quad a, b, c, d (in order), with normal `n` (object `object`).
+    fn quad(p: [Vec3; 4], n: Vec3, material: u32, object: u32) -> [TriangleDesc; 2] {
+        let t = |a: Vec3, b: Vec3, c: Vec3| TriangleDesc {
+            positions: [a, b, c],
+            normals: Some([n; 3]),
+            colors: None,
+            material,
+            object,
+        };
+        [t(p[0], p[1], p[2]), t(p[0], p[2], p[3])]
+    }
+
+    /// A closed box with outward normals.
+    fn cuboid(lo: Vec3, hi: Vec3, material: u32, object: u32) -> Vec<TriangleDesc> {
+        let c = |i: usize| {
+            Vec3::new(
+                if i & 1 == 0 { lo.x } else { hi.x },
+                if i & 2 == 0 { lo.y } else { hi.y },
+                if i & 4 == 0 { lo.z } else { hi.z },
+            )
+        };
+        let faces = [
+            ([0, 2, 6, 4], -Vec3::X),
+            ([1, 5, 7, 3], Vec3::X),
+            ([0, 4, 5, 1], -Vec3::Y),
+            ([2, 3, 7, 6], Vec3::Y),
+            ([0, 1, 3, 2], -Vec3::Z),
+            ([4, 6, 7, 5], Vec3::Z),
+        ];
+        faces
+            .iter()
+            .flat_map(|(v, n)| quad([c(v[0]), c(v[1]), c(v[2]), c(v[3])], *n, material, object))
+            .collect()
+    }
+
+    fn floor(material: u32) -> [TriangleDesc; 2] {
+        quad(
+            [
+                Vec3::new(-2.0, 0.0, -2.0),
+                Vec3::new(-2.0, 0.0, 2.0),
+                Vec3::new(2.0, 0.0, 2.0),
+                Vec3::new(2.0, 0.0, -2.0),
+            ],
+            Vec3::Y,
+            material,
+            0,
+        )
+    }
+
+    fn light() -> Light {
+        Light {
+            name: "l".into(),
+            position: Vec3::new(0.0, 2.0, 0.0),
+            intensity: Vec3::ONE,
+            kind: LightKind::Point,
+        }
+    }
+
+    fn scene(tris: Vec<TriangleDesc>, materials: Vec<Material>) -> Scene {
+        Scene::from_triangles(Path::new("test"), tris, materials, vec![light()], vec![]).unwrap()
+    }
+
+    /// Mean stored power and its standard error over `n` photons sent straight down from
+    /// (x, 2, 0), with the stored photons checked to be finite and to face up.
+    fn straight_down(scene: &Scene, n: u64, x: f32) -> (Vec3, Vec3, u64) {
+        let (mut s, mut s2, mut stored) = (glam::DVec3::ZERO, glam::DVec3::ZERO, 0);
+        for k in 0..n {
+            let mut rng = PhotonRng::new(1, k);
+            let o = Vec3::new(x, 2.0, 0.0);
+            if let Fate::Stored(c) = trace_photon(scene, o, Vec3::NEG_Y, Vec3::ONE, &mut rng) {
+                assert!(c.power.is_finite() && c.position.is_finite());
+                assert!(c.incoming.y > 0.999, "incoming {}", c.incoming);
+                let p = c.power.as_dvec3();
+                s += p;
+                s2 += p * p;
+                stored += 1;
+            }
+        }
+        let m = s / n as f64;
+        let e = ((s2 / n as f64 - m * m) / n as f64).map(f64::sqrt);
+        (m.as_vec3(), e.as_vec3(), stored)
+    }
+
+    #[test]
+    fn slab_of_absorbing_glass_transmits_fresnel_and_beer() {
+        // A 0.5 m glass slab above a Lambertian floor, light at normal incidence: the power
+        // reaching the floor is (1-F)^2 e^{-sigma d} / (1 - F^2 e^{-2 sigma d}) (all the
+        // internal reflections, summed), with F = ((n-1)/(n+1))^2.
+        let sigma = Vec3::new(1.0, 2.0, 4.0);
+        let glass = Material::Dielectric {
+            ior: 1.5,
+            absorption: sigma,
+            priority: 0,
+        };
+        let mut tris = floor(0).to_vec();
+        tris.extend(cuboid(
+            Vec3::new(-1.0, 0.5, -1.0),
+            Vec3::new(1.0, 1.0, 1.0),
+            1,
+            1,
+        ));
+        let s = scene(
+            tris,
+            vec![
+                Material::Lambert {
+                    albedo: Vec3::splat(0.5),
+                },
+                glass,
+            ],
+        );
+        let n = 200_000;
+        let (mean, err, stored) = straight_down(&s, n, 0.1);
+        assert!(stored > 0);
+        let f = (0.5f32 / 2.5).powi(2);
+        for ch in 0..3 {
+            let a = (-sigma[ch] * 0.5).exp();
+            let t = (1.0 - f).powi(2) * a / (1.0 - f * f * a * a);
+            assert!(
+                (mean[ch] - t).abs() < 4.0 * err[ch] + 1e-6,
+                "channel {ch}: {} +- {} vs {t}",
+                mean[ch],
+                err[ch]
+            );
+        }
+    }
+
+    #[test]
+    fn mirror_reflectance_is_kept_in_expectation() {
+        // A horizontal mirror at y = 1 facing down reflects photons shot upwards onto the floor
+        // with expected power = reflectance (per channel, Russian roulette on the throughput).
+        let r = Vec3::new(0.9, 0.5, 0.2);
+        let mut tris = floor(0).to_vec();
+        tris.extend(quad(
+            [
+                Vec3::new(-1.0, 1.0, -1.0),
+                Vec3::new(1.0, 1.0, -1.0),
+                Vec3::new(1.0, 1.0, 1.0),
+                Vec3::new(-1.0, 1.0, 1.0),
+            ],
+            -Vec3::Y,
+            1,
+            1,
+        ));
+        let s = scene(
+            tris,
+            vec![
+                Material::Lambert {
+                    albedo: Vec3::splat(0.5),
+                },
+                Material::Mirror { reflectance: r },
+            ],
+        );
+        let n = 100_000u64;
+        let (mut sum, mut sum2) = (glam::DVec3::ZERO, glam::DVec3::ZERO);
+        for k in 0..n {
+            let mut rng = PhotonRng::new(2, k);
+            let fate = trace_photon(&s, Vec3::new(0.0, 0.5, 0.0), Vec3::Y, Vec3::ONE, &mut rng);
+            match fate {
+                Fate::Stored(c) => {
+                    assert!(c.position.y.abs() < 1e-5 && c.incoming.y > 0.999);
+                    // Survivors carry the throughput renormalised to the emitted maximum.
+                    assert!((c.power.max_element() - 1.0).abs() < 1e-5);
+                    sum += c.power.as_dvec3();
+                    sum2 += (c.power * c.power).as_dvec3();
+                }
+                Fate::Absorbed => {}
+                other => panic!("unexpected fate {other:?}"),
+            }
+        }
+        let m = sum / n as f64;
+        let e = ((sum2 / n as f64 - m * m) / n as f64).map(f64::sqrt);
+        for ch in 0..3 {
+            assert!(
+                (m[ch] - r[ch] as f64).abs() < 4.0 * e[ch] + 1e-9,
+                "channel {ch}: {} +- {} vs {}",
+                m[ch],
+                e[ch],
+                r[ch]
+            );
+        }
+    }
+
+    #[test]
+    fn black_absorbs_and_direct_light_is_not_stored() {
+        let s = scene(floor(0).to_vec(), vec![Material::Black]);
+        let mut rng = PhotonRng::new(0, 0);
+        let o = Vec3::new(0.1, 1.0, 0.3);
+        // -Vec3::Y has negative zeros (see `photon_ray`).
+        assert_eq!(
+            trace_photon(&s, o, -Vec3::Y, Vec3::ONE, &mut rng),
+            Fate::Absorbed
+        );
+        assert_eq!(
+            trace_photon(&s, o, Vec3::Y, Vec3::ONE, &mut rng),
+            Fate::Escaped
+        );
+        let s = scene(
+            floor(0).to_vec(),
+            vec![Material::Lambert { albedo: Vec3::ONE }],
+        );
+        assert_eq!(
+            trace_photon(&s, o, Vec3::NEG_Y, Vec3::ONE, &mut rng),
+            Fate::Direct
+        );
+        assert_eq!(
+            trace_photon(&s, o, -Vec3::Y, Vec3::ZERO, &mut rng),
+            Fate::Absorbed
+        );
+    }
+
+    #[test]
+    fn photons_trapped_between_mirrors_hit_the_cap() {
+        // Two parallel perfect mirrors and a photon bouncing between them at normal incidence.
+        let mut tris = quad(
+            [
+                Vec3::new(-1.0, 0.0, -1.0),
+                Vec3::new(-1.0, 0.0, 1.0),
+                Vec3::new(1.0, 0.0, 1.0),
+                Vec3::new(1.0, 0.0, -1.0),
+            ],
+            Vec3::Y,
+            0,
+            0,
+        )
+        .to_vec();
+        tris.extend(quad(
+            [
+                Vec3::new(-1.0, 1.0, -1.0),
+                Vec3::new(1.0, 1.0, -1.0),
+                Vec3::new(1.0, 1.0, 1.0),
+                Vec3::new(-1.0, 1.0, 1.0),
+            ],
+            -Vec3::Y,
+            0,
+            1,
+        ));
+        let s = scene(
+            tris,
+            vec![Material::Mirror {
+                reflectance: Vec3::ONE,
+            }],
+        );
+        let mut rng = PhotonRng::new(0, 0);
+        let fate = trace_photon(&s, Vec3::new(0.0, 0.5, 0.0), Vec3::Y, Vec3::ONE, &mut rng);
+        assert_eq!(fate, Fate::Capped);
+    }
+
+    #[test]
+    fn total_internal_reflection_in_a_right_angle_prism() {
+        // A 45-45-90 glass prism (right angle at (0, 1), extruded along z): light entering the
+        // top face at normal incidence meets the hypotenuse at 45 degrees, beyond the critical
+        // angle (41.8), is totally reflected and leaves through the left face towards a
+        // Lambertian wall at x = -1. The power reaching the wall is (1-F)^2 / (1-F^2): only
+        // Fresnel losses at the two normal-incidence faces (counting the light reflected back
+        // and forth inside), none at the hypotenuse.
+        let t = |p: [Vec3; 3], n: Vec3| TriangleDesc {
+            positions: p,
+            normals: Some([n; 3]),
+            colors: None,
+            material: 1,
+            object: 1,
+        };
+        let v = |x: f32, y: f32, z: f32| Vec3::new(x, y, z);
+        let mut tris = vec![
+            t(
+                [v(0.0, 1.0, -1.0), v(1.0, 1.0, -1.0), v(0.0, 0.0, -1.0)],
+                -Vec3::Z,
+            ),
+            t(
+                [v(0.0, 1.0, 1.0), v(0.0, 0.0, 1.0), v(1.0, 1.0, 1.0)],
+                Vec3::Z,
+            ),
+        ];
+        tris.extend(quad(
+            [
+                v(0.0, 1.0, -1.0),
+                v(0.0, 1.0, 1.0),
+                v(1.0, 1.0, 1.0),
+                v(1.0, 1.0, -1.0),
+            ],
+            Vec3::Y,
+            1,
+            1,
+        ));
+        tris.extend(quad(
+            [
+                v(0.0, 0.0, -1.0),
+                v(0.0, 0.0, 1.0),
+                v(0.0, 1.0, 1.0),
+                v(0.0, 1.0, -1.0),
+            ],
+            -Vec3::X,
+            1,
+            1,
+        ));
+        tris.extend(quad(
+            [
+                v(0.0, 0.0, -1.0),
+                v(1.0, 1.0, -1.0),
+                v(1.0, 1.0, 1.0),
+                v(0.0, 0.0, 1.0),
+            ],
+            Vec3::new(1.0, -1.0, 0.0).normalize(),
+            1,
+            1,
+        ));
+        tris.extend(quad(
+            [
+                v(-1.0, -1.0, -2.0),
+                v(-1.0, 2.0, -2.0),
+                v(-1.0, 2.0, 2.0),
+                v(-1.0, -1.0, 2.0),
+            ],
+            Vec3::X,
+            0,
+            0,
+        ));
+        let s = scene(
+            tris,
+            vec![
+                Material::Lambert { albedo: Vec3::ONE },
+                Material::Dielectric {
+                    ior: 1.5,
+                    absorption: Vec3::ZERO,
+                    priority: 0,
+                },
+            ],
+        );
+        let n = 100_000u64;
+        let (mut sum, mut sum2) = (0.0f64, 0.0f64);
+        for k in 0..n {
+            let mut rng = PhotonRng::new(4, k);
+            let o = Vec3::new(0.6, 3.0, 0.1);
+            match trace_photon(&s, o, Vec3::NEG_Y, Vec3::ONE, &mut rng) {
+                Fate::Stored(c) => {
+                    assert!(
+                        (c.position.x + 1.0).abs() < 1e-4,
+                        "stored at {}",
+                        c.position
+                    );
+                    assert!(
+                        (c.position.y - 0.6).abs() < 1e-3,
+                        "stored at {}",
+                        c.position
+                    );
+                    assert!(c.incoming.x > 0.999, "incoming {}", c.incoming);
+                    sum += c.power.x as f64;
+                    sum2 += (c.power.x as f64).powi(2);
+                }
+                Fate::Escaped => {}
+                other => panic!("unexpected fate {other:?}"),
+            }
+        }
+        let m = sum / n as f64;
+        let e = ((sum2 / n as f64 - m * m) / n as f64).sqrt();
+        let f = 0.04f64;
+        let expected = (1.0 - f).powi(2) / (1.0 - f * f);
+        assert!((m - expected).abs() < 4.0 * e, "{m} +- {e} vs {expected}");
     }
 }
