@@ -123,10 +123,10 @@ impl Header {
         if self.shard.1 == 0 || self.shard.0 >= self.shard.1 {
             return bad(format!("invalid shard {}/{}", self.shard.0, self.shard.1));
         }
-        if let Some([lo, hi]) = self.bounds {
-            if !(0..3).all(|i| lo[i].is_finite() && hi[i].is_finite() && lo[i] <= hi[i]) {
-                return bad(format!("invalid bounds {lo:?} .. {hi:?}"));
-            }
+        if let Some([lo, hi]) = self.bounds
+            && !(0..3).all(|i| lo[i].is_finite() && hi[i].is_finite() && lo[i] <= hi[i])
+        {
+            return bad(format!("invalid bounds {lo:?} .. {hi:?}"));
         }
         if self.layout != Layout::Stream && (self.bounds.is_some() != (self.photons_stored > 0)) {
             return bad("bounds missing or present for an empty map".to_string());
@@ -157,6 +157,13 @@ impl Bounds {
                     hi[i] = hi[i].max(p[i]);
                 }
             }
+        }
+    }
+
+    pub fn add_box(&mut self, b: Option<[[f32; 3]; 2]>) {
+        if let Some([lo, hi]) = b {
+            self.add(lo);
+            self.add(hi);
         }
     }
 }

@@ -79,12 +79,15 @@ fn percent_decode(s: &str) -> String {
     let mut out = Vec::with_capacity(b.len());
     let mut i = 0;
     while i < b.len() {
-        if b[i] == b'%' && i + 2 < b.len() {
-            if let Ok(v) = u8::from_str_radix(&s[i + 1..i + 3], 16) {
-                out.push(v);
-                i += 3;
-                continue;
-            }
+        if b[i] == b'%'
+            && i + 2 < b.len()
+            && let Some(v) = std::str::from_utf8(&b[i + 1..i + 3])
+                .ok()
+                .and_then(|h| u8::from_str_radix(h, 16).ok())
+        {
+            out.push(v);
+            i += 3;
+            continue;
         }
         out.push(b[i]);
         i += 1;
@@ -126,5 +129,6 @@ mod tests {
         assert_ne!(scene_hash(&p).unwrap(), scene_hash(&q).unwrap());
         assert_eq!(percent_decode("a%2"), "a%2");
         assert_eq!(percent_decode("a%41b"), "aAb");
+        assert_eq!(percent_decode("%\u{e9}x"), "%\u{e9}x");
     }
 }

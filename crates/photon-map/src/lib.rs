@@ -25,6 +25,7 @@ mod error;
 mod format;
 mod identity;
 mod map;
+mod merge;
 mod nearest;
 mod photon;
 mod rgbe;
@@ -39,6 +40,7 @@ pub use format::{
 };
 pub use identity::scene_hash;
 pub use map::PhotonMap;
+pub use merge::merge_headers;
 pub use nearest::{NearestPhotons, brute_force, dist2};
 pub use photon::{AXIS_LEAF, AXIS_MASK, Photon};
 pub use rgbe::{decode_rgbe, encode_rgbe};

@@ -49,6 +49,21 @@ impl PhotonMap {
         Self::from_mmap(mmap, &what)
     }
 
+    /// Opens a map held in memory (copied into an aligned anonymous mapping); `name` names
+    /// it in errors. The same checks as [`PhotonMap::open`].
+    pub fn from_bytes(bytes: &[u8], name: &str) -> Result<PhotonMap, MapError> {
+        let what = format!("reading photon map {name}");
+        let mut anon =
+            memmap2::MmapMut::map_anon(bytes.len().max(1)).map_err(|e| MapError::io(&what, e))?;
+        anon[..bytes.len()].copy_from_slice(bytes);
+        let mmap = anon.make_read_only().map_err(|e| MapError::io(&what, e))?;
+        // An empty input was given one page of zeros: cut it back through the header check.
+        if bytes.is_empty() {
+            return Err(MapError::invalid(&what, "truncated: empty file"));
+        }
+        Self::from_mmap(mmap, &what)
+    }
+
     fn from_mmap(mmap: Mmap, what: &str) -> Result<PhotonMap, MapError> {
         let (header, body) = parse_prefix(&mmap, what)?;
         let bad = |p: String| Err(MapError::invalid(what, p));

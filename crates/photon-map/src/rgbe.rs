@@ -10,7 +10,7 @@
 use glam::Vec3;
 
 /// Largest encodable channel: mantissa byte 255 at the largest exponent (2^127 - 2^119).
-const MAX_VALUE: f32 = 1.701_411_8e38 - 6.646_139_8e35;
+const MAX_VALUE: f32 = f32::from_bits(0x7eff_0000); // 255 * 2^119
 
 /// 2^e in f64 for e in the range used here (|e| < 1000).
 fn exp2i(e: i32) -> f64 {
@@ -19,7 +19,8 @@ fn exp2i(e: i32) -> f64 {
 
 /// Encodes RGB power as RGBE (clamping bad input as described in the module docs).
 pub fn encode_rgbe(c: Vec3) -> [u8; 4] {
-    // `max(0)` maps NaN to 0 too (f32::max returns the non-NaN operand).
+    // `max(0)` maps NaN to 0 too (f32::max returns the non-NaN operand; clamp would keep NaN).
+    #[allow(clippy::manual_clamp)]
     let c = c.to_array().map(|v| v.max(0.0).min(MAX_VALUE));
     let v = c[0].max(c[1]).max(c[2]);
     if v < f32::MIN_POSITIVE {
@@ -80,6 +81,12 @@ mod tests {
                 check_round_trip(Vec3::splat(v));
             }
         }
+    }
+
+    #[test]
+    fn largest_value_is_mantissa_255_at_the_top_exponent() {
+        assert_eq!(MAX_VALUE as f64, 255.0 * 2f64.powi(119));
+        assert_eq!(encode_rgbe(Vec3::splat(MAX_VALUE)), [255, 255, 255, 255]);
     }
 
     #[test]
