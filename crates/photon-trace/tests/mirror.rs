@@ -5,7 +5,7 @@
 
 use std::path::PathBuf;
 
-use glam::{DVec3, Vec3};
+use glam::DVec3;
 use photon_map::Photon;
 use photon_trace::{Emitter, trace_batch};
 use scene::Scene;
@@ -87,17 +87,19 @@ fn quadrature_region_agrees_with_the_geometric_test() {
     );
 }
 
-fn mirror_scene() -> Option<Scene> {
+fn mirror_scene() -> Scene {
     let path = scene_path("mirror");
-    if !path.exists() {
-        panic!("{} is missing: run scene-gen", path.display());
-    }
-    Some(Scene::load(&path).expect("loading the mirror scene"))
+    assert!(
+        path.exists(),
+        "{} is missing: run scene-gen",
+        path.display()
+    );
+    Scene::load(&path).expect("loading the mirror scene")
 }
 
 #[test]
 fn floor_caustic_power_matches_the_closed_form() {
-    let Some(scene) = mirror_scene() else { return };
+    let scene = mirror_scene();
     let photons = 400_000u64;
     let emitter = Emitter::new(&scene, photons, false);
     let (caustics, counts) = trace_batch(&scene, &emitter, 17, 0..photons);
@@ -132,6 +134,10 @@ fn floor_caustic_power_matches_the_closed_form() {
     let mean = sum / n;
     let err = ((sum2 / n - mean * mean) / n).map(f64::sqrt);
     let expected = analytic_floor_power();
+    eprintln!(
+        "floor caustic power: traced {} +- {} W ({} of {photons} photons stored), closed form {expected} W",
+        mean.y, err.y, counts.stored
+    );
     for ch in 0..3 {
         let (m, e) = (mean[ch], err[ch]);
         assert!(
@@ -145,7 +151,7 @@ fn floor_caustic_power_matches_the_closed_form() {
 
 #[test]
 fn stored_directions_point_at_the_image_source() {
-    let Some(scene) = mirror_scene() else { return };
+    let scene = mirror_scene();
     let photons = 50_000u64;
     let emitter = Emitter::new(&scene, photons, false);
     let (caustics, _) = trace_batch(&scene, &emitter, 3, 0..photons);
@@ -170,5 +176,4 @@ fn stored_directions_point_at_the_image_source() {
             "incoming direction must leave the floor"
         );
     }
-    let _ = Vec3::ZERO;
 }
