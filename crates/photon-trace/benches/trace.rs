@@ -1,6 +1,7 @@
 //! Photons traced per second on the canonical scenes, with 1 and 2 threads, as a ratio to the
 //! scene library's raw closest-hit ray rate on the same scene measured in the same run
-//! (incoherent rays: origins uniform in the scene's bounds, directions uniform on the sphere).
+//! (`Scene::intersect_raw`, incoherent rays: origins uniform in the scene's bounds, directions
+//! uniform on the sphere; the rate with the full hit record is printed too).
 //!
 //! `cargo bench -p photon-trace --bench trace` (scenes from scenes/; PHOTONS=N to change the
 //! photons per measurement).
@@ -23,14 +24,26 @@ fn random_ray(lo: Vec3, hi: Vec3, k: u64) -> Ray {
     Ray::new(o, Vec3::new(s * phi.cos(), s * phi.sin(), z))
 }
 
-/// Closest-hit rays per second over `n` rays (ray generation included, as in tracing).
-fn ray_rate(scene: &Scene, n: u64) -> f64 {
+/// Closest-hit rays per second over `n` rays (ray generation included, as in tracing), with
+/// the raw obvhs query (`full`: false) or with the hit record the tracer uses (`full`: true).
+fn ray_rate(scene: &Scene, n: u64, full: bool) -> f64 {
     let (lo, hi) = scene.bounds();
+    let task = 4096;
     let t = Instant::now();
-    let hits: u64 = (0..n)
+    let hits: u64 = (0..n.div_ceil(task))
         .into_par_iter()
-        .with_min_len(4096)
-        .map(|k| scene.intersect(&random_ray(lo, hi, k)).is_some() as u64)
+        .map(|c| {
+            (c * task..((c + 1) * task).min(n))
+                .map(|k| {
+                    let ray = random_ray(lo, hi, k);
+                    if full {
+                        scene.intersect(&ray).is_some() as u64
+                    } else {
+                        scene.intersect_raw(&ray).is_some() as u64
+                    }
+                })
+                .sum::<u64>()
+        })
         .sum();
     std::hint::black_box(hits);
     n as f64 / t.elapsed().as_secs_f64()
@@ -52,8 +65,8 @@ fn main() {
         .and_then(|s| s.parse().ok())
         .unwrap_or(1_000_000);
     println!(
-        "{:<8} {:>7} {:>14} {:>14} {:>8} {:>10}",
-        "scene", "threads", "rays/s", "photons/s", "ratio", "stored"
+        "{:<8} {:>7} {:>14} {:>14} {:>14} {:>8} {:>10}",
+        "scene", "threads", "raw rays/s", "hit rays/s", "photons/s", "ratio", "stored"
     );
     for name in ["ring", "sphere", "cognac"] {
         let path = root.join(format!("scenes/{name}.gltf"));
@@ -75,12 +88,14 @@ fn main() {
                 .expect("thread pool");
             pool.install(|| {
                 // Warm up (page in the BVH), then measure each rate once over the same counts.
-                ray_rate(&scene, photons / 10);
-                let rays = ray_rate(&scene, photons);
+                ray_rate(&scene, photons / 10, false);
+                let raw = ray_rate(&scene, photons, false);
+                let full = ray_rate(&scene, photons, true);
                 let (traced, stored) = photon_rate(&scene, photons);
+                // The ratio is against the raw closest-hit rate (the stricter baseline).
                 println!(
-                    "{name:<8} {threads:>7} {rays:>14.0} {traced:>14.0} {:>8.2} {stored:>10}",
-                    traced / rays
+                    "{name:<8} {threads:>7} {raw:>14.0} {full:>14.0} {traced:>14.0} {:>8.2} {stored:>10}",
+                    traced / raw
                 );
             });
         }

@@ -35,7 +35,10 @@ impl Cone {
         let d = (centre - from).as_dvec3();
         let dist = d.length();
         let r = radius as f64;
-        if !(dist > r * (1.0 + 1e-6)) || !dist.is_finite() {
+        // (Also when the distance is NaN or infinite.)
+        if !dist.is_finite()
+            || dist.partial_cmp(&(r * (1.0 + 1e-6))) != Some(std::cmp::Ordering::Greater)
+        {
             return Cone::sphere();
         }
         let s2 = (r / dist) * (r / dist);

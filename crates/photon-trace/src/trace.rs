@@ -36,7 +36,8 @@ pub enum Fate {
 /// surviving photons keep about the emitted power (photons of a map have similar powers).
 fn roulette(power: &mut Vec3, emitted_max: f32, rng: &mut PhotonRng) -> bool {
     let q = (power.max_element() / emitted_max).min(1.0);
-    if !(q > 0.0) {
+    // NaN or zero throughput ends the path.
+    if q.is_nan() || q <= 0.0 {
         return false;
     }
     if q < 1.0 {
@@ -57,7 +58,7 @@ pub fn trace_photon(
     rng: &mut PhotonRng,
 ) -> Fate {
     let emitted_max = power.max_element();
-    if !(emitted_max > 0.0) || !emitted_max.is_finite() {
+    if !emitted_max.is_finite() || emitted_max <= 0.0 {
         return Fate::Absorbed;
     }
     let mut power = power;
