@@ -21,12 +21,14 @@ pub fn build(triangles: &[Triangle]) -> CwBvh {
     build_cwbvh_from_tris(triangles, params, &mut Duration::default())
 }
 
-/// The obvhs ray for hits in (0, t_max).
+/// The obvhs ray for hits in (0, t_max). Negative zeros in the direction are made positive
+/// (-0 + 0 = +0): obvhs takes the ray's octant from `x < 0` but the inverse direction's sign
+/// from the sign bit, and with the two disagreeing its node test misses everything.
 #[inline]
 pub fn to_bvh_ray(ray: &Ray) -> BvhRay {
     BvhRay::new(
         Vec3A::from(ray.origin),
-        Vec3A::from(ray.direction),
+        Vec3A::from(ray.direction) + Vec3A::ZERO,
         f32::MIN_POSITIVE,
         ray.t_max,
     )

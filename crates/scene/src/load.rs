@@ -47,11 +47,13 @@ pub fn load(path: &Path) -> Result<Scene, SceneError> {
         }
     }
     // gltf's own validation, except its list of required extensions (which lacks
-    // KHR_materials_volume): ours is checked above.
+    // KHR_materials_volume: ours is checked above) and the POSITION bounds the specification
+    // asks for (the BVH computes its own).
     let mut invalid = Vec::new();
     root.validate(root, gltf::json::Path::new, &mut |p, e| {
         let p = p();
-        if !p.as_str().starts_with("extensionsRequired") {
+        let bounds = p.as_str().ends_with(".min") || p.as_str().ends_with(".max");
+        if !p.as_str().starts_with("extensionsRequired") && !bounds {
             invalid.push(format!("{p}: {e}"));
         }
     });
