@@ -5,6 +5,12 @@
 //! density at a direction `w` is `n(w) / sum(Omega)` where `n(w)` counts the cones holding `w`:
 //! the photon's weight `sum(Omega) / n(w)` is the inverse of that density, which keeps overlapping
 //! cones from counting twice and makes the estimate unbiased over the union.
+//!
+//! An object's cone is the narrower of two that both contain every direction towards it: the
+//! cone of its bounding sphere, and (for a light outside its bounding box) a cone around the
+//! box's eight corners (a cone narrower than a hemisphere is convex, so holding the corners it
+//! holds the whole box). The box cone is what keeps a light close to a flat mirror, or above a
+//! ring, from falling back to the whole sphere of directions.
 
 use glam::{DVec3, Vec3};
 
@@ -51,6 +57,49 @@ impl Cone {
         }
     }
 
+    /// A cone from `from` holding every point of the box `[min, max]`, or None when `from` is
+    /// in (or on) the box or no cone narrower than a hemisphere holds it.
+    pub fn around_box(from: Vec3, min: Vec3, max: Vec3) -> Option<Cone> {
+        let (from, min, max) = (from.as_dvec3(), min.as_dvec3(), max.as_dvec3());
+        let margin = 1e-6 * (max - min).length().max(1e-3);
+        if from.cmpge(min - margin).all() && from.cmple(max + margin).all() {
+            return None;
+        }
+        let dirs: Vec<DVec3> = (0..8)
+            .map(|i| {
+                let c = DVec3::new(
+                    if i & 1 == 0 { min.x } else { max.x },
+                    if i & 2 == 0 { min.y } else { max.y },
+                    if i & 4 == 0 { min.z } else { max.z },
+                );
+                (c - from).normalize()
+            })
+            .collect();
+        // Badoiu-Clarkson iteration towards the smallest enclosing cone's axis: step towards
+        // the farthest corner with shrinking steps. Any axis gives a valid cone; this one is
+        // near the narrowest.
+        let mut axis = dirs.iter().sum::<DVec3>().normalize_or(dirs[0]);
+        for it in 1..=300 {
+            let far = dirs
+                .iter()
+                .min_by(|a, b| a.dot(axis).total_cmp(&b.dot(axis)))
+                .copied()
+                .unwrap_or(axis);
+            axis = (axis + (far - axis) / (it as f64 + 1.0)).normalize_or(axis);
+        }
+        let cos_max = dirs.iter().map(|d| d.dot(axis)).fold(1.0f64, f64::min);
+        // Widened a little for rounding; must stay narrower than a hemisphere to be convex.
+        let cos_max = cos_max - 1e-9;
+        if !cos_max.is_finite() || cos_max <= 1e-3 {
+            return None;
+        }
+        Some(Cone {
+            axis,
+            cos_max,
+            one_minus_cos: 1.0 - cos_max,
+        })
+    }
+
     /// Solid angle in steradians: 2 pi (1 - cos_max).
     pub fn solid_angle(&self) -> f64 {
         2.0 * std::f64::consts::PI * self.one_minus_cos
@@ -70,6 +119,27 @@ impl Cone {
     }
 }
 
+/// What emission aims at: an object's bounding sphere and bounding box.
+#[derive(Clone, Copy, Debug)]
+pub struct Bounds {
+    pub center: Vec3,
+    pub radius: f32,
+    pub min: Vec3,
+    pub max: Vec3,
+}
+
+impl Bounds {
+    /// A sphere (with its box).
+    pub fn sphere(center: Vec3, radius: f32) -> Bounds {
+        Bounds {
+            center,
+            radius,
+            min: center - radius,
+            max: center + radius,
+        }
+    }
+}
+
 /// The emission region of one light: a union of cones (one cone, the sphere, for uniform
 /// emission).
 #[derive(Clone, Debug)]
@@ -85,11 +155,17 @@ impl Aim {
         Aim::from_cones(vec![Cone::sphere()])
     }
 
-    /// Emission towards the bounding spheres `(centre, radius)` seen from `light`.
-    pub fn towards(light: Vec3, spheres: &[(Vec3, f32)]) -> Aim {
-        let cones = spheres
+    /// Emission towards the objects seen from `light`.
+    pub fn towards(light: Vec3, objects: &[Bounds]) -> Aim {
+        let cones = objects
             .iter()
-            .map(|&(c, r)| Cone::bounding(light, c, r))
+            .map(|o| {
+                let sphere = Cone::bounding(light, o.center, o.radius);
+                match Cone::around_box(light, o.min, o.max) {
+                    Some(b) if b.solid_angle() < sphere.solid_angle() => b,
+                    _ => sphere,
+                }
+            })
             .collect::<Vec<_>>();
         // One cone over the whole sphere makes the others redundant.
         if cones.iter().any(|c| c.cos_max <= -1.0) {
@@ -168,8 +244,8 @@ mod tests {
         let aim = Aim::towards(
             Vec3::ZERO,
             &[
-                (Vec3::new(0.1, 0.0, 0.0), 0.5),
-                (Vec3::new(5.0, 0.0, 0.0), 1.0),
+                Bounds::sphere(Vec3::new(0.1, 0.0, 0.0), 0.5),
+                Bounds::sphere(Vec3::new(5.0, 0.0, 0.0), 1.0),
             ],
         );
         assert_eq!(aim.cones().len(), 1);
@@ -182,7 +258,8 @@ mod tests {
             (Vec3::new(3.0, 1.0, 0.0), 0.7),
             (Vec3::new(-1.0, 0.0, 4.0), 1.5),
         ];
-        let aim = Aim::towards(Vec3::ZERO, &spheres);
+        let bounds: Vec<Bounds> = spheres.iter().map(|&(c, r)| Bounds::sphere(c, r)).collect();
+        let aim = Aim::towards(Vec3::ZERO, &bounds);
         for k in 0..10_000 {
             let mut rng = PhotonRng::new(1, k);
             let (w, _) = aim.sample(&mut rng).unwrap();
@@ -201,8 +278,8 @@ mod tests {
     #[test]
     fn overlapping_cones_are_not_counted_twice() {
         let spheres = [
-            (Vec3::new(2.0, 0.0, 0.0), 1.2),
-            (Vec3::new(2.0, 0.8, 0.0), 1.2),
+            Bounds::sphere(Vec3::new(2.0, 0.0, 0.0), 1.2),
+            Bounds::sphere(Vec3::new(2.0, 0.8, 0.0), 1.2),
         ];
         let aim = Aim::towards(Vec3::ZERO, &spheres);
         let n = 400_000u64;
@@ -235,6 +312,79 @@ mod tests {
         );
         // And it is clearly less than the sum of the two cones (the overlap is large).
         assert!(est < 0.8 * aim.total_solid_angle());
+    }
+
+    /// Slab test: whether the ray from `o` along `d` meets the box.
+    fn ray_meets_box(o: DVec3, d: DVec3, lo: DVec3, hi: DVec3) -> bool {
+        let (mut t0, mut t1) = (0.0f64, f64::INFINITY);
+        for a in 0..3 {
+            if d[a].abs() < 1e-300 {
+                if o[a] < lo[a] || o[a] > hi[a] {
+                    return false;
+                }
+                continue;
+            }
+            let (mut ta, mut tb) = ((lo[a] - o[a]) / d[a], (hi[a] - o[a]) / d[a]);
+            if ta > tb {
+                std::mem::swap(&mut ta, &mut tb);
+            }
+            t0 = t0.max(ta);
+            t1 = t1.min(tb);
+        }
+        t0 <= t1
+    }
+
+    #[test]
+    fn box_cones_hold_every_direction_towards_the_box() {
+        // The mirror scene's light and mirror, the ring's light and ring, a box seen from afar
+        // and a flat box seen nearly edge-on.
+        let cases = [
+            (
+                Vec3::new(-0.5, 0.5, 0.0),
+                Vec3::new(-1.0, 0.0, -1.0),
+                Vec3::new(-1.0, 1.0, 1.0),
+            ),
+            (
+                Vec3::new(-0.9, 0.5, 0.0),
+                Vec3::new(-1.02, 0.0, -1.02),
+                Vec3::new(1.02, 0.4, 1.02),
+            ),
+            (
+                Vec3::new(5.0, 3.0, -2.0),
+                Vec3::new(-1.0, 0.0, -1.0),
+                Vec3::new(1.0, 0.5, 1.0),
+            ),
+            (
+                Vec3::new(0.0, 0.05, 3.0),
+                Vec3::new(-1.0, 0.0, -1.0),
+                Vec3::new(1.0, 0.0, 1.0),
+            ),
+        ];
+        for (light, lo, hi) in cases {
+            let cone = Cone::around_box(light, lo, hi).expect("a light outside the box");
+            assert!(cone.solid_angle() < 2.0 * PI);
+            let (o, lo, hi) = (light.as_dvec3(), lo.as_dvec3(), hi.as_dvec3());
+            let mut meets = 0;
+            for k in 0..200_000 {
+                let mut r = PhotonRng::new(21, k);
+                let w = Cone::sphere().sample(r.next_f64(), r.next_f64());
+                if ray_meets_box(o, w, lo, hi) {
+                    meets += 1;
+                    assert!(cone.contains(w), "direction {w} towards the box is outside");
+                }
+            }
+            assert!(meets > 0);
+        }
+        // The mirror scene: far narrower than the sphere the bounding-sphere cone falls back to.
+        let c = Cone::around_box(
+            Vec3::new(-0.5, 0.5, 0.0),
+            Vec3::new(-1.0, 0.0, -1.0),
+            Vec3::new(-1.0, 1.0, 1.0),
+        )
+        .unwrap();
+        assert!(c.solid_angle() < 0.35 * 4.0 * PI, "{}", c.solid_angle());
+        // Inside the box there is no cone.
+        assert!(Cone::around_box(Vec3::ZERO, Vec3::splat(-1.0), Vec3::ONE).is_none());
     }
 
     #[test]

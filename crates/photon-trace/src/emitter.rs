@@ -11,7 +11,7 @@ use std::ops::Range;
 use glam::Vec3;
 use scene::{Light, Scene};
 
-use crate::emission::Aim;
+use crate::emission::{Aim, Bounds};
 use crate::rng::PhotonRng;
 use crate::shard::split;
 
@@ -47,10 +47,15 @@ impl Emitter {
     /// Split `total` photons between the scene's lights in proportion to their power, each
     /// aimed at the scene's specular objects (or over the whole sphere when `uniform`).
     pub fn new(scene: &Scene, total: u64, uniform: bool) -> Emitter {
-        let spheres: Vec<(Vec3, f32)> = scene
+        let objects: Vec<Bounds> = scene
             .specular_objects()
             .iter()
-            .map(|o| (o.center, o.radius))
+            .map(|o| Bounds {
+                center: o.center,
+                radius: o.radius,
+                min: o.min,
+                max: o.max,
+            })
             .collect();
         let powers: Vec<f64> = scene.lights.iter().map(|l| l.power() as f64).collect();
         let ranges = split(total, &powers);
@@ -63,7 +68,7 @@ impl Emitter {
                 let aim = if uniform {
                     Aim::uniform()
                 } else {
-                    Aim::towards(light.position, &spheres)
+                    Aim::towards(light.position, &objects)
                 };
                 let n = range.end - range.start;
                 LightPlan {
@@ -155,10 +160,9 @@ mod tests {
             let em = e.emit(&s, k, &mut PhotonRng::new(3, k)).unwrap();
             let plan = &e.lights[if k < 2500 { 0 } else { 1 }];
             assert_eq!(em.origin, plan.position);
-            // Inside the cone of the bounding sphere.
-            let to_c = (obj.center - em.origin).normalize();
-            let d = (obj.center - em.origin).length();
-            assert!(em.direction.dot(to_c) >= (1.0 - (obj.radius / d).powi(2)).sqrt() - 1e-6);
+            // Inside the aimed cone (and so towards the object's bounds).
+            assert!(plan.aim.cones()[0].contains(em.direction.as_dvec3()));
+            let _ = obj;
             sum += em.power.as_dvec3();
         }
         // sum / P estimates the power the lights send into their cones: exactly, since one
