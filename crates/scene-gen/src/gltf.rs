@@ -84,7 +84,7 @@ pub fn document(spec: &SceneSpec) -> (Value, Vec<u8>) {
     let mut nodes = Vec::new();
     let mut materials = Vec::new();
     let mut view = |bin: &mut Vec<u8>, bytes: &[u8], target: u32| {
-        while bin.len() % 4 != 0 {
+        while !bin.len().is_multiple_of(4) {
             bin.push(0);
         }
         views.push(json!({

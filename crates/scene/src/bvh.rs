@@ -21,27 +21,43 @@ pub fn build(triangles: &[Triangle]) -> CwBvh {
     build_cwbvh_from_tris(triangles, params, &mut Duration::default())
 }
 
-/// The obvhs ray for hits in (0, t_max). Negative zeros in the direction are made positive
+/// Power of two that brings the largest coordinate magnitude `m` into [2^16, 2^17).
+///
+/// obvhs's CWBVH node test culls every box the ray leaves before t = 1e-4 (a fixed epsilon,
+/// `cwbvh::node::EPSILON`), so in a scene measured in millimetres as metres it misses nearby
+/// hits. The BVH is therefore built over coordinates scaled by this factor, where 1e-4 is
+/// about 1e-9 of the scene's extent, far below float precision; a power of two keeps every
+/// rounding exactly as in world space, so the results do not depend on the scene's scale.
+pub fn normalising_scale(m: f32) -> f32 {
+    if !(m.is_finite() && m > 0.0) {
+        return 1.0;
+    }
+    let e = m.log2().floor() as i32;
+    2f32.powi((16 - e).clamp(-100, 100))
+}
+
+/// The obvhs ray for hits in (0, t_max), in BVH coordinates (world times `scale`). Negative zeros in the direction are made positive
 /// (-0 + 0 = +0): obvhs takes the ray's octant from `x < 0` but the inverse direction's sign
 /// from the sign bit, and with the two disagreeing its node test misses everything.
 #[inline]
-pub fn to_bvh_ray(ray: &Ray) -> BvhRay {
+pub fn to_bvh_ray(ray: &Ray, scale: f32) -> BvhRay {
     BvhRay::new(
-        Vec3A::from(ray.origin),
+        Vec3A::from(ray.origin) * scale,
         Vec3A::from(ray.direction) + Vec3A::ZERO,
         f32::MIN_POSITIVE,
-        ray.t_max,
+        ray.t_max * scale,
     )
 }
 
-/// Closest hit: (index in `triangles`, t), with `triangles` in the BVH's primitive order.
+/// Closest hit: (index in `triangles`, t in world units), with `triangles` in the BVH's
+/// primitive order and coordinates times `scale`.
 #[inline]
-pub fn closest(bvh: &CwBvh, triangles: &[Triangle], ray: &Ray) -> Option<(u32, f32)> {
+pub fn closest(bvh: &CwBvh, triangles: &[Triangle], scale: f32, ray: &Ray) -> Option<(u32, f32)> {
     let mut hit = RayHit::none();
-    if bvh.ray_traverse(to_bvh_ray(ray), &mut hit, |r, id| {
+    if bvh.ray_traverse(to_bvh_ray(ray, scale), &mut hit, |r, id| {
         triangles[id].intersect(r)
     }) {
-        Some((hit.primitive_id, hit.t))
+        Some((hit.primitive_id, hit.t / scale))
     } else {
         None
     }
@@ -49,6 +65,6 @@ pub fn closest(bvh: &CwBvh, triangles: &[Triangle], ray: &Ray) -> Option<(u32, f
 
 /// Whether anything is hit in (0, t_max).
 #[inline]
-pub fn any(bvh: &CwBvh, triangles: &[Triangle], ray: &Ray) -> bool {
-    !bvh.ray_traverse_miss(to_bvh_ray(ray), |r, id| triangles[id].intersect(r))
+pub fn any(bvh: &CwBvh, triangles: &[Triangle], scale: f32, ray: &Ray) -> bool {
+    !bvh.ray_traverse_miss(to_bvh_ray(ray, scale), |r, id| triangles[id].intersect(r))
 }

@@ -35,7 +35,9 @@ pub fn check(p: &[Vec3; 3]) -> Result<Vec3, Rejected> {
     let e2 = p[2] - p[0];
     let c = e1.cross(e2);
     let len = c.length();
-    if !(len > 1e-7 * e1.length() * e2.length()) || !len.is_finite() {
+    // Written so that NaN counts as degenerate.
+    let area_ok = len > 1e-7 * e1.length() * e2.length() && len.is_finite();
+    if !area_ok {
         return Err(Rejected::Degenerate);
     }
     Ok(c / len)
@@ -44,7 +46,9 @@ pub fn check(p: &[Vec3; 3]) -> Result<Vec3, Rejected> {
 /// Triangles reordered once to the BVH's primitive order, so traversal indexes them directly.
 pub struct Geometry {
     pub(crate) bvh: obvhs::cwbvh::CwBvh,
+    /// In BVH coordinates: world times `scale` (see [`bvh::normalising_scale`]).
     pub(crate) triangles: Vec<Triangle>,
+    pub(crate) scale: f32,
     /// Unit geometric normal of each triangle, on the side its shading normals (or, without
     /// them, its counter-clockwise winding) call the front.
     pub(crate) normals_geometric: Vec<Vec3>,
@@ -52,20 +56,28 @@ pub struct Geometry {
     /// Empty when no triangle has vertex colours.
     pub(crate) colors: Vec<[Vec3; 3]>,
     pub(crate) materials: Vec<u32>,
+    /// Index of each triangle in the input order (the loader's), independent of the BVH.
+    pub(crate) original: Vec<u32>,
 }
 
 impl Geometry {
     /// Builds from triangles that passed [`check`]; `None` when `input` is empty.
-    pub fn build(input: &[TriangleDesc]) -> Option<Geometry> {
+    /// `ids[i]` is the id reported for `input[i]` in hits.
+    pub fn build(input: &[TriangleDesc], ids: &[u32]) -> Option<Geometry> {
         if input.is_empty() {
             return None;
         }
+        let m = input
+            .iter()
+            .flat_map(|t| t.positions)
+            .fold(0.0f32, |m, p| m.max(p.abs().max_element()));
+        let scale = bvh::normalising_scale(m);
         let tris: Vec<Triangle> = input
             .iter()
             .map(|t| Triangle {
-                v0: Vec3A::from(t.positions[0]),
-                v1: Vec3A::from(t.positions[1]),
-                v2: Vec3A::from(t.positions[2]),
+                v0: Vec3A::from(t.positions[0]) * scale,
+                v1: Vec3A::from(t.positions[1]) * scale,
+                v2: Vec3A::from(t.positions[2]) * scale,
             })
             .collect();
         let bvh = bvh::build(&tris);
@@ -78,10 +90,12 @@ impl Geometry {
         let any_color = input.iter().any(|t| t.colors.is_some());
         let mut g = Geometry {
             triangles: Vec::with_capacity(order.len()),
+            scale,
             normals_geometric: Vec::with_capacity(order.len()),
             normals_shading: Vec::with_capacity(order.len()),
             colors: Vec::new(),
             materials: Vec::with_capacity(order.len()),
+            original: order.iter().map(|&i| ids[i as usize]).collect(),
             bvh: obvhs::cwbvh::CwBvh::default(),
         };
         for &i in order {

@@ -96,7 +96,12 @@ mod tests {
 
     #[test]
     fn spot_power_matches_a_numerical_integral_of_its_falloff() {
-        for (inner, outer) in [(0.3f32, 0.5f32), (0.5, 0.5), (0.0, 1.2), (1.0, 1.5707)] {
+        for (inner, outer) in [
+            (0.3f32, 0.5f32),
+            (0.5, 0.5),
+            (0.0, 1.2),
+            (1.0, std::f32::consts::FRAC_PI_2 - 1e-4),
+        ] {
             let l = Light {
                 name: "s".into(),
                 position: Vec3::ZERO,

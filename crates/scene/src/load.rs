@@ -96,7 +96,6 @@ pub fn load(path: &Path) -> Result<Scene, SceneError> {
     let mut triangles = Vec::new();
     let mut cameras = Vec::new();
     let mut lights = Vec::new();
-    let mut degenerate = 0usize;
     let mut object = 0u32;
     let mut seen = BTreeSet::new();
     let mut stack: Vec<(gltf::Node, Mat4)> = scene.nodes().map(|n| (n, Mat4::IDENTITY)).collect();
@@ -113,14 +112,13 @@ pub fn load(path: &Path) -> Result<Scene, SceneError> {
         if let Some(mesh) = node.mesh() {
             for prim in mesh.primitives() {
                 let mut added = Vec::new();
-                degenerate += read_primitive(&prim, world, &buffers, &mut added, &mut warnings)
-                    .map_err(|m| {
-                        err(format!(
-                            "mesh {} primitive {}: {m}",
-                            mesh.index(),
-                            prim.index()
-                        ))
-                    })?;
+                read_primitive(&prim, world, &buffers, &mut added, &mut warnings).map_err(|m| {
+                    err(format!(
+                        "mesh {} primitive {}: {m}",
+                        mesh.index(),
+                        prim.index()
+                    ))
+                })?;
                 let mat = prim
                     .material()
                     .index()
@@ -152,13 +150,13 @@ pub fn load(path: &Path) -> Result<Scene, SceneError> {
     if triangles.is_empty() {
         return Err(err("no triangles in the default scene".into()));
     }
-    if degenerate > 0 {
+    let mut s = Scene::from_triangles(path, triangles, materials, lights, cameras)?;
+    if s.degenerate > 0 {
         warnings.push(format!(
-            "{degenerate} degenerate (zero-area) triangles dropped"
+            "{} degenerate (zero-area) triangles dropped",
+            s.degenerate
         ));
     }
-    let mut s = Scene::from_triangles(path, triangles, materials, lights, cameras)?;
-    s.degenerate = degenerate;
     s.warnings = warnings.0;
     Ok(s)
 }
@@ -233,7 +231,7 @@ fn read_primitive(
     buffers: &[gltf::buffer::Data],
     out: &mut Vec<TriangleDesc>,
     warnings: &mut Warnings,
-) -> Result<usize, String> {
+) -> Result<(), String> {
     use gltf::mesh::Mode;
     let mode = prim.mode();
     if !matches!(
@@ -243,7 +241,7 @@ fn read_primitive(
         warnings.push(format!(
             "primitives of mode {mode:?} ignored (not triangles)"
         ));
-        return Ok(0);
+        return Ok(());
     }
     let pos_acc = prim
         .get(&gltf::Semantic::Positions)
@@ -336,17 +334,12 @@ fn read_primitive(
     let normal_matrix = Mat3::from_mat4(world).inverse().transpose();
     // A mirroring transform turns counter-clockwise into clockwise: swap to keep the front.
     let flip = Mat3::from_mat4(world).determinant() < 0.0;
-    let mut degenerate = 0;
     for c in corners {
         let c = if flip { [c[0], c[2], c[1]] } else { c };
         let p = c.map(|i| world.transform_point3(positions[i as usize]));
-        match geometry::check(&p) {
-            Ok(_) => {}
-            Err(Rejected::Degenerate) => {
-                degenerate += 1;
-                continue;
-            }
-            Err(Rejected::NotFinite) => {
+        // Degenerate triangles are dropped (and counted) by Scene::from_triangles.
+        if let Err(Rejected::NotFinite) = geometry::check(&p) {
+            {
                 let raw = c.map(|i| positions[i as usize]);
                 let what = if raw.iter().all(|v| v.is_finite()) {
                     "transformed to NaN or infinity by its node transform"
@@ -366,7 +359,7 @@ fn read_primitive(
             object: 0,
         });
     }
-    Ok(degenerate)
+    Ok(())
 }
 
 fn check_vec3_f32(acc: &gltf::Accessor, what: &str) -> Result<(), String> {
@@ -417,7 +410,7 @@ fn read_camera(
         }
     }
     let yfov = p.yfov();
-    if !(yfov.is_finite() && yfov > 0.0 && yfov < std::f32::consts::PI) || !position.is_finite() {
+    if !(yfov.is_finite() && yfov > 0.0 && yfov < std::f32::consts::PI && position.is_finite()) {
         return Err(format!("camera {name} ignored: bad yfov or transform"));
     }
     Ok(Camera {

@@ -20,7 +20,9 @@ pub struct Hit {
     pub shading_normal: Vec3,
     /// Weights of the triangle's second and third vertices.
     pub barycentrics: Vec2,
-    /// Index of the triangle in the scene's (BVH) order.
+    /// Index of the triangle in load order (the order of the file's primitives and indices,
+    /// or of the input to [`Scene::from_triangles`]), counting dropped degenerate ones, so
+    /// it does not depend on the BVH or on which slivers rounding made degenerate.
     pub primitive: u32,
     /// Index into `Scene::materials`.
     pub material: u32,
@@ -97,10 +99,14 @@ impl Scene {
         cameras: Vec<Camera>,
     ) -> Result<Scene, SceneError> {
         let mut kept = Vec::with_capacity(triangles.len());
+        let mut ids = Vec::with_capacity(triangles.len());
         let mut degenerate = 0;
         for (i, t) in triangles.into_iter().enumerate() {
             match geometry::check(&t.positions) {
-                Ok(_) => kept.push(t),
+                Ok(_) => {
+                    kept.push(t);
+                    ids.push(i as u32);
+                }
                 Err(Rejected::Degenerate) => degenerate += 1,
                 Err(Rejected::NotFinite) => {
                     return Err(SceneError::new(
@@ -130,7 +136,7 @@ impl Scene {
                 hi = hi.max(p);
             }
         }
-        let geometry = Geometry::build(&kept).expect("non-empty");
+        let geometry = Geometry::build(&kept, &ids).expect("non-empty");
         Ok(Scene {
             cameras,
             lights,
@@ -162,28 +168,36 @@ impl Scene {
     #[inline]
     pub fn intersect(&self, ray: &Ray) -> Option<Hit> {
         let g = &self.geometry;
-        let (id, t) = bvh::closest(&g.bvh, &g.triangles, ray)?;
+        let (id, t) = bvh::closest(&g.bvh, &g.triangles, g.scale, ray)?;
         Some(self.hit_record(ray, id, t))
     }
 
-    /// The raw obvhs closest hit, (primitive, t), without the hit record: the baseline the
-    /// benchmarks compare [`Scene::intersect`] with.
+    /// The raw obvhs closest hit, (index in BVH order, t), without the hit record: the
+    /// baseline the benchmarks compare [`Scene::intersect`] with.
     #[inline]
     pub fn intersect_raw(&self, ray: &Ray) -> Option<(u32, f32)> {
-        bvh::closest(&self.geometry.bvh, &self.geometry.triangles, ray)
+        let g = &self.geometry;
+        bvh::closest(&g.bvh, &g.triangles, g.scale, ray)
     }
 
     /// Whether anything is hit with t in (0, ray.t_max): shadow rays.
     #[inline]
     pub fn occluded(&self, ray: &Ray) -> bool {
-        bvh::any(&self.geometry.bvh, &self.geometry.triangles, ray)
+        let g = &self.geometry;
+        bvh::any(&g.bvh, &g.triangles, g.scale, ray)
     }
 
     fn hit_record(&self, ray: &Ray, id: u32, t: f32) -> Hit {
         let g = &self.geometry;
         let i = id as usize;
         let tri = &g.triangles[i];
-        let (v0, v1, v2) = (Vec3::from(tri.v0), Vec3::from(tri.v1), Vec3::from(tri.v2));
+        // Back to world units: exact, the scale is a power of two.
+        let unscale = 1.0 / g.scale;
+        let (v0, v1, v2) = (
+            Vec3::from(tri.v0) * unscale,
+            Vec3::from(tri.v1) * unscale,
+            Vec3::from(tri.v2) * unscale,
+        );
         // Moeller-Trumbore once more for the barycentrics of the one triangle hit.
         let e1 = v1 - v0;
         let e2 = v2 - v0;
@@ -217,7 +231,7 @@ impl Scene {
             geometric_normal: ng,
             shading_normal,
             barycentrics: Vec2::new(u, v),
-            primitive: id,
+            primitive: g.original[i],
             material: g.materials[i],
             color,
             error: offset::position_error(v0, v1, v2),

@@ -65,7 +65,16 @@ mod tests {
     #[test]
     fn reciprocal_non_negative_and_finite_everywhere_including_grazing() {
         let n = Vec3::Y;
-        let thetas = [0.0, 0.3, 0.8, 1.2, 1.5, 1.5707, std::f32::consts::FRAC_PI_2];
+        let thetas = [
+            0.0,
+            0.3,
+            0.8,
+            1.2,
+            1.5,
+            1.57,
+            std::f32::consts::FRAC_PI_2 - 1e-4,
+            std::f32::consts::FRAC_PI_2,
+        ];
         for &s in &SIGMAS {
             for &ta in &thetas {
                 for &tb in &thetas {
@@ -133,7 +142,9 @@ mod tests {
     #[test]
     fn sigma_one_albedo_is_seven_twelfths_at_normal_and_five_quarters_at_grazing() {
         assert!((albedo(1.0, Vec3::Y, 200) - 7.0 / 12.0).abs() < 1e-3);
-        assert!((albedo(1.0, dir(1.5707, 0.0), 200) - 1.25).abs() < 2e-3);
+        assert!(
+            (albedo(1.0, dir(std::f32::consts::FRAC_PI_2 - 1e-4, 0.0), 200) - 1.25).abs() < 2e-3
+        );
     }
 
     #[test]
@@ -141,7 +152,7 @@ mod tests {
         let n = Vec3::Y;
         let wo = dir(0.6, 0.0);
         let mirror = Vec3::new(-wo.x, wo.y, -wo.z);
-        let off = dir(0.6, 3.14159 - 0.2); // 0.2 rad of azimuth away from the mirror direction
+        let off = dir(0.6, PI - 0.2); // 0.2 rad of azimuth away from the mirror direction
         let mut last_ratio = 0.0;
         let mut last_peak = 0.0;
         for s in [0.3f32, 0.1, 0.03, 0.01, 1e-3, 1e-4, 1e-6] {

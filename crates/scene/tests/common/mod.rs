@@ -31,7 +31,7 @@ impl Doc {
 
     /// Adds an accessor over `bytes` and returns its index.
     pub fn accessor(&mut self, bytes: &[u8], component: u32, kind: &str, count: usize) -> usize {
-        while self.bin.len() % 4 != 0 {
+        while !self.bin.len().is_multiple_of(4) {
             self.bin.push(0);
         }
         let views = self.json["bufferViews"].as_array_mut().unwrap();
@@ -98,12 +98,12 @@ impl Doc {
     pub fn write_glb(&self, dir: &Path, name: &str) -> PathBuf {
         let mut j = self.json.clone();
         let mut bin = self.bin.clone();
-        while bin.len() % 4 != 0 {
+        while !bin.len().is_multiple_of(4) {
             bin.push(0);
         }
         j["buffers"] = json!([{"byteLength": self.bin.len()}]);
         let mut text = serde_json::to_vec(&j).unwrap();
-        while text.len() % 4 != 0 {
+        while !text.len().is_multiple_of(4) {
             text.push(b' ');
         }
         let total = 12 + 8 + text.len() + 8 + bin.len();
