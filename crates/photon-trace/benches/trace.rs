@@ -3,6 +3,10 @@
 //! (`Scene::intersect_raw`, incoherent rays: origins uniform in the scene's bounds, directions
 //! uniform on the sphere; the rate with the full hit record is printed too).
 //!
+//! A second baseline replays the very rays the tracer casts (recorded from the same photons)
+//! through the raw query: `rays/photon` and `efficiency` (the replay's time over the tracing
+//! time for the same photons) say how close tracing is to pure ray casting.
+//!
 //! `cargo bench -p photon-trace --bench trace` (scenes from scenes/; PHOTONS=N to change the
 //! photons per measurement).
 
@@ -11,7 +15,7 @@ use std::time::Instant;
 
 use glam::Vec3;
 use photon_trace::rng::PhotonRng;
-use photon_trace::{Emitter, trace_batch};
+use photon_trace::{Emitter, trace_batch, trace_photon_observed};
 use rayon::prelude::*;
 use scene::{Ray, Scene};
 
@@ -58,6 +62,36 @@ fn photon_rate(scene: &Scene, n: u64) -> (f64, u64) {
     (rate, counts.stored)
 }
 
+/// The rays the tracer casts for photons 0..n (seed 1, as in `photon_rate`).
+fn record_rays(scene: &Scene, n: u64) -> Vec<Ray> {
+    let emitter = Emitter::new(scene, n, false);
+    let mut rays = Vec::new();
+    for k in 0..n {
+        let mut rng = PhotonRng::new(1, k);
+        if let Some(e) = emitter.emit(scene, k, &mut rng) {
+            trace_photon_observed(scene, e.origin, e.direction, e.power, &mut rng, &mut |r| {
+                rays.push(*r)
+            });
+        }
+    }
+    rays
+}
+
+/// Raw closest-hit rays per second over recorded rays.
+fn replay_rate(scene: &Scene, rays: &[Ray]) -> f64 {
+    let t = Instant::now();
+    let hits: u64 = rays
+        .par_chunks(4096)
+        .map(|c| {
+            c.iter()
+                .map(|r| scene.intersect_raw(r).is_some() as u64)
+                .sum::<u64>()
+        })
+        .sum();
+    std::hint::black_box(hits);
+    rays.len() as f64 / t.elapsed().as_secs_f64()
+}
+
 fn main() {
     let root = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../..");
     let photons: u64 = std::env::var("PHOTONS")
@@ -65,8 +99,17 @@ fn main() {
         .and_then(|s| s.parse().ok())
         .unwrap_or(1_000_000);
     println!(
-        "{:<8} {:>7} {:>14} {:>14} {:>14} {:>8} {:>10}",
-        "scene", "threads", "raw rays/s", "hit rays/s", "photons/s", "ratio", "stored"
+        "{:<8} {:>7} {:>12} {:>12} {:>12} {:>6} {:>12} {:>10} {:>6} {:>10}",
+        "scene",
+        "threads",
+        "raw rays/s",
+        "hit rays/s",
+        "photons/s",
+        "ratio",
+        "replay/s",
+        "rays/photon",
+        "effic.",
+        "stored"
     );
     for name in ["ring", "sphere", "cognac"] {
         let path = root.join(format!("scenes/{name}.gltf"));
@@ -81,6 +124,9 @@ fn main() {
                 continue;
             }
         };
+        let recorded = photons.min(200_000);
+        let rays = record_rays(&scene, recorded);
+        let per_photon = rays.len() as f64 / recorded as f64;
         for threads in [1, 2] {
             let pool = rayon::ThreadPoolBuilder::new()
                 .num_threads(threads)
@@ -92,10 +138,12 @@ fn main() {
                 let raw = ray_rate(&scene, photons, false);
                 let full = ray_rate(&scene, photons, true);
                 let (traced, stored) = photon_rate(&scene, photons);
+                let replay = replay_rate(&scene, &rays);
                 // The ratio is against the raw closest-hit rate (the stricter baseline).
                 println!(
-                    "{name:<8} {threads:>7} {raw:>14.0} {full:>14.0} {traced:>14.0} {:>8.2} {stored:>10}",
-                    traced / raw
+                    "{name:<8} {threads:>7} {raw:>12.0} {full:>12.0} {traced:>12.0} {:>6.2} {replay:>12.0} {per_photon:>10.2} {:>6.2} {stored:>10}",
+                    traced / raw,
+                    traced * per_photon / replay
                 );
             });
         }

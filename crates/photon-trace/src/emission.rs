@@ -23,16 +23,30 @@ pub struct Cone {
     cos_max: f64,
     /// `1 - cos_max`, computed without cancellation for narrow cones.
     one_minus_cos: f64,
+    /// An orthonormal frame around the axis, for sampling.
+    frame: [Vec3; 3],
 }
 
 impl Cone {
+    fn new(axis: DVec3, cos_max: f64, one_minus_cos: f64) -> Cone {
+        let (t, b) = axis.any_orthonormal_pair();
+        Cone {
+            axis,
+            cos_max,
+            one_minus_cos,
+            frame: [t.as_vec3(), b.as_vec3(), axis.as_vec3()],
+        }
+    }
+
     /// The whole sphere of directions.
     pub fn sphere() -> Cone {
-        Cone {
-            axis: DVec3::Y,
-            cos_max: -1.0,
-            one_minus_cos: 2.0,
-        }
+        Cone::new(DVec3::Y, -1.0, 2.0)
+    }
+
+    /// The cone of unit `axis` and half-angle cosine `cos_max` (e.g. a spot light's).
+    pub fn around(axis: Vec3, cos_max: f32) -> Cone {
+        let cos_max = (cos_max as f64).clamp(-1.0, 1.0);
+        Cone::new(axis.as_dvec3().normalize(), cos_max, 1.0 - cos_max)
     }
 
     /// The cone of directions from `from` that meet the sphere (`centre`, `radius`); the whole
@@ -50,11 +64,7 @@ impl Cone {
         let s2 = (r / dist) * (r / dist);
         // 1 - sqrt(1 - s2) = s2 / (1 + sqrt(1 - s2)).
         let one_minus_cos = s2 / (1.0 + (1.0 - s2).sqrt());
-        Cone {
-            axis: d / dist,
-            cos_max: 1.0 - one_minus_cos,
-            one_minus_cos,
-        }
+        Cone::new(d / dist, 1.0 - one_minus_cos, one_minus_cos)
     }
 
     /// A cone from `from` holding every point of the box `[min, max]`, or None when `from` is
@@ -93,11 +103,7 @@ impl Cone {
         if !cos_max.is_finite() || cos_max <= 1e-3 {
             return None;
         }
-        Some(Cone {
-            axis,
-            cos_max,
-            one_minus_cos: 1.0 - cos_max,
-        })
+        Some(Cone::new(axis, cos_max, 1.0 - cos_max))
     }
 
     /// Solid angle in steradians: 2 pi (1 - cos_max).
@@ -110,12 +116,14 @@ impl Cone {
     }
 
     /// A direction uniform in the cone from two uniform numbers.
-    fn sample(&self, u1: f64, u2: f64) -> DVec3 {
-        let cos_t = 1.0 - u1 * self.one_minus_cos;
-        let sin_t = (1.0 - cos_t * cos_t).max(0.0).sqrt();
-        let phi = 2.0 * std::f64::consts::PI * u2;
-        let (t, b) = self.axis.any_orthonormal_pair();
-        (t * (sin_t * phi.cos()) + b * (sin_t * phi.sin()) + self.axis * cos_t).normalize()
+    fn sample(&self, u1: f64, u2: f32) -> Vec3 {
+        // s = 1 - cos(theta) in [0, 1 - cos_max]; sin from s(2 - s) keeps narrow cones exact.
+        let s = u1 * self.one_minus_cos;
+        let cos_t = (1.0 - s) as f32;
+        let sin_t = (s * (2.0 - s)).max(0.0).sqrt() as f32;
+        let (sp, cp) = (std::f32::consts::TAU * u2).sin_cos();
+        let [t, b, a] = self.frame;
+        (t * (sin_t * cp) + b * (sin_t * sp) + a * cos_t).normalize()
     }
 }
 
@@ -174,6 +182,11 @@ impl Aim {
         Aim::from_cones(cones)
     }
 
+    /// Emission inside one cone.
+    pub fn cone(cone: Cone) -> Aim {
+        Aim::from_cones(vec![cone])
+    }
+
     fn from_cones(cones: Vec<Cone>) -> Aim {
         let mut acc = 0.0;
         let cumulative = cones
@@ -206,21 +219,25 @@ impl Aim {
         if total <= 0.0 {
             return None;
         }
-        let pick = rng.next_f64() * total;
-        let i = self
-            .cumulative
-            .iter()
-            .position(|&c| pick < c)
-            .unwrap_or(self.cones.len() - 1);
-        let w = self.cones[i].sample(rng.next_f64(), rng.next_f64());
+        let i = if self.cones.len() == 1 {
+            0
+        } else {
+            let pick = rng.next_f64() * total;
+            self.cumulative
+                .iter()
+                .position(|&c| pick < c)
+                .unwrap_or(self.cones.len() - 1)
+        };
+        let w = self.cones[i].sample(rng.next_f64(), rng.next_f32());
         // The chosen cone holds w by construction (rounding aside): count it without a test.
+        let wd = w.as_dvec3();
         let others = self
             .cones
             .iter()
             .enumerate()
-            .filter(|&(j, c)| j != i && c.contains(w))
+            .filter(|&(j, c)| j != i && c.contains(wd))
             .count();
-        Some((w.as_vec3(), total / (1 + others) as f64))
+        Some((w, total / (1 + others) as f64))
     }
 }
 
@@ -297,9 +314,9 @@ mod tests {
             .filter(|&k| {
                 let w = Cone::sphere().sample(
                     PhotonRng::new(11, k).next_f64(),
-                    PhotonRng::new(12, k).next_f64(),
+                    PhotonRng::new(12, k).next_f32(),
                 );
-                aim.cones().iter().any(|c| c.contains(w))
+                aim.cones().iter().any(|c| c.contains(w.as_dvec3()))
             })
             .count() as f64;
         let p = inside / m as f64;
@@ -367,7 +384,7 @@ mod tests {
             let mut meets = 0;
             for k in 0..200_000 {
                 let mut r = PhotonRng::new(21, k);
-                let w = Cone::sphere().sample(r.next_f64(), r.next_f64());
+                let w = Cone::sphere().sample(r.next_f64(), r.next_f32()).as_dvec3();
                 if ray_meets_box(o, w, lo, hi) {
                     meets += 1;
                     assert!(cone.contains(w), "direction {w} towards the box is outside");

@@ -9,9 +9,9 @@
 use std::ops::Range;
 
 use glam::Vec3;
-use scene::{Light, Scene};
+use scene::{Light, LightKind, Scene};
 
-use crate::emission::{Aim, Bounds};
+use crate::emission::{Aim, Bounds, Cone};
 use crate::rng::PhotonRng;
 use crate::shard::split;
 
@@ -68,7 +68,25 @@ impl Emitter {
                 let aim = if uniform {
                     Aim::uniform()
                 } else {
-                    Aim::towards(light.position, &objects)
+                    let towards = Aim::towards(light.position, &objects);
+                    match light.kind {
+                        // A spot emits nothing outside its outer cone: when that cone is the
+                        // narrower region, emit in it (directions that miss the objects then
+                        // land as direct light, which is not stored).
+                        LightKind::Spot {
+                            direction,
+                            cos_outer,
+                            ..
+                        } => {
+                            let spot = Cone::around(direction, cos_outer);
+                            if spot.solid_angle() < towards.total_solid_angle() {
+                                Aim::cone(spot)
+                            } else {
+                                towards
+                            }
+                        }
+                        LightKind::Point => towards,
+                    }
                 };
                 let n = range.end - range.start;
                 LightPlan {
@@ -102,7 +120,7 @@ impl Emitter {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use scene::{LightKind, Material, TriangleDesc};
+    use scene::{Material, TriangleDesc};
     use std::path::Path;
 
     /// A glass tetrahedron-ish triangle pair around the origin and the given lights.
@@ -177,39 +195,51 @@ mod tests {
     }
 
     #[test]
-    fn spot_profile_weights_the_power() {
-        // A spot aimed away from the object emits nothing towards it; one aimed at it emits
-        // its on-axis intensity there.
-        let spot = |direction: Vec3| Light {
+    fn spot_emission_stays_in_the_narrower_region_and_keeps_the_power() {
+        let spot = |direction: Vec3, inner: f32, outer: f32| Light {
             name: "s".into(),
             position: Vec3::new(0.0, 10.0, 0.0),
             intensity: Vec3::ONE,
             kind: LightKind::Spot {
                 direction,
-                cos_inner: 0.5f32.to_radians().cos(),
-                cos_outer: 1.0f32.to_radians().cos(),
+                cos_inner: inner.to_radians().cos(),
+                cos_outer: outer.to_radians().cos(),
             },
         };
-        let away = scene_with(vec![spot(Vec3::Y)]);
-        let e = Emitter::new(&away, 100, false);
-        for k in 0..100 {
+        // A 1 degree spot is narrower than the object's cone (about 3.4 degrees): emission
+        // stays inside the spot, and the photons carry exactly the spot's power.
+        for direction in [Vec3::NEG_Y, Vec3::Y] {
+            let s = scene_with(vec![spot(direction, 0.5, 1.0)]);
+            let n = 200_000;
+            let e = Emitter::new(&s, n, false);
+            let cos_outer = 1.0f32.to_radians().cos();
+            let mut total = 0.0f64;
+            for k in 0..n {
+                let em = e.emit(&s, k, &mut PhotonRng::new(5, k)).unwrap();
+                assert!(em.direction.dot(direction) >= cos_outer - 1e-6);
+                total += em.power.x as f64;
+            }
+            let exact = s.lights[0].solid_angle() as f64;
+            assert!(
+                (total / n as f64 / exact - 1.0).abs() < 0.01,
+                "{total} vs {exact}"
+            );
+        }
+        // A wide spot aimed at the object: emission towards the object, full intensity there;
+        // aimed away: towards the object, but with no power.
+        let towards = scene_with(vec![spot(Vec3::NEG_Y, 30.0, 40.0)]);
+        let e = Emitter::new(&towards, 1000, false);
+        let omega = e.lights[0].aim.total_solid_angle();
+        assert!(omega < 0.05, "aimed at the object: {omega} sr");
+        for k in 0..1000 {
+            let em = e.emit(&towards, k, &mut PhotonRng::new(0, k)).unwrap();
+            assert!((em.power.x as f64 - omega).abs() < 1e-5 * omega);
+        }
+        let away = scene_with(vec![spot(Vec3::Y, 30.0, 40.0)]);
+        let e = Emitter::new(&away, 1000, false);
+        for k in 0..1000 {
             let em = e.emit(&away, k, &mut PhotonRng::new(0, k)).unwrap();
             assert_eq!(em.power, Vec3::ZERO);
         }
-        let towards = scene_with(vec![spot(Vec3::NEG_Y)]);
-        let e = Emitter::new(&towards, 1000, false);
-        let lit = (0..1000)
-            .filter(|&k| {
-                e.emit(&towards, k, &mut PhotonRng::new(0, k))
-                    .unwrap()
-                    .power
-                    .x
-                    > 0.0
-            })
-            .count();
-        assert!(
-            lit > 0 && lit < 1000,
-            "{lit} of 1000 photons inside the spot cone"
-        );
     }
 }

@@ -29,4 +29,4 @@ pub use emitter::Emitter;
 pub use run::{Options, run, trace_batch, trace_range};
 pub use shard::Shard;
 pub use stats::{Counts, RunStats};
-pub use trace::{Caustic, Fate, MAX_BOUNCES, trace_photon};
+pub use trace::{Caustic, Fate, MAX_BOUNCES, trace_photon, trace_photon_observed};

@@ -57,6 +57,18 @@ pub fn trace_photon(
     power: Vec3,
     rng: &mut PhotonRng,
 ) -> Fate {
+    trace_photon_observed(scene, origin, direction, power, rng, &mut |_| {})
+}
+
+/// [`trace_photon`], telling `on_ray` every ray it casts (the benchmark replays them).
+pub fn trace_photon_observed(
+    scene: &Scene,
+    origin: Vec3,
+    direction: Vec3,
+    power: Vec3,
+    rng: &mut PhotonRng,
+    on_ray: &mut impl FnMut(&Ray),
+) -> Fate {
     let emitted_max = power.max_element();
     if !emitted_max.is_finite() || emitted_max <= 0.0 {
         return Fate::Absorbed;
@@ -66,6 +78,7 @@ pub fn trace_photon(
     let mut media = MediumStack::new();
     let mut specular_bounces = 0u32;
     for _ in 0..MAX_BOUNCES {
+        on_ray(&ray);
         let Some(hit) = scene.intersect(&ray) else {
             return Fate::Escaped;
         };
@@ -537,5 +550,58 @@ mod tests {
         let f = 0.04f64;
         let expected = (1.0 - f).powi(2) / (1.0 - f * f);
         assert!((m - expected).abs() < 4.0 * e, "{m} +- {e} vs {expected}");
+    }
+
+    #[test]
+    fn liquid_in_glass_refracts_once_between_them_and_absorbs_in_the_liquid_only() {
+        // A glass slab (priority 2) over a liquid slab (priority 1) whose top overlaps the
+        // glass by 5 cm, as a liquid in a glass is modelled. At normal incidence the photon
+        // meets three real interfaces, air/glass, glass/liquid (1.5/1.36) and liquid/air, skips
+        // the liquid's top (a false interface inside the glass) and is absorbed over 0.3 m of
+        // liquid, not 0.35. Incoherent stacking of the interfaces (R, T per interface, a the
+        // one-way attenuation of a layer) gives the transmitted power in closed form.
+        let sigma = 3.0f32;
+        let mut tris = floor(0).to_vec();
+        tris.extend(cuboid(
+            Vec3::new(-1.0, 0.8, -1.0),
+            Vec3::new(1.0, 1.0, 1.0),
+            1,
+            1,
+        ));
+        tris.extend(cuboid(
+            Vec3::new(-0.9, 0.5, -0.9),
+            Vec3::new(0.9, 0.85, 0.9),
+            2,
+            2,
+        ));
+        let s = scene(
+            tris,
+            vec![
+                Material::Lambert { albedo: Vec3::ONE },
+                Material::Dielectric {
+                    ior: 1.5,
+                    absorption: Vec3::ZERO,
+                    priority: 2,
+                },
+                Material::Dielectric {
+                    ior: 1.36,
+                    absorption: Vec3::splat(sigma),
+                    priority: 1,
+                },
+            ],
+        );
+        let r = |a: f64, b: f64| ((a - b) / (a + b)).powi(2);
+        let (ra, rb, rc) = (r(1.0, 1.5), r(1.5, 1.36), r(1.36, 1.0));
+        // Air/glass then glass/liquid, no absorption in the glass.
+        let t1 = (1.0 - ra) * (1.0 - rb) / (1.0 - ra * rb);
+        let r1_below = rb + (1.0 - rb).powi(2) * ra / (1.0 - ra * rb);
+        let a = (-(sigma as f64) * 0.3).exp();
+        let expected = t1 * a * (1.0 - rc) / (1.0 - r1_below * a * a * rc);
+        let (mean, err, stored) = straight_down(&s, 200_000, 0.1);
+        assert!(stored > 0);
+        let (m, e) = (mean.x as f64, err.x as f64);
+        assert!((m - expected).abs() < 4.0 * e, "{m} +- {e} vs {expected}");
+        // Absorbing over the overlap too would give about e^{-0.15} = 0.86 of it: resolved.
+        assert!(e < 0.02 * expected);
     }
 }
