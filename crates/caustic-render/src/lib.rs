@@ -18,6 +18,7 @@
 //! ```
 
 pub mod adaptive;
+pub mod closed_form;
 pub mod estimate;
 pub mod film;
 pub mod output;

@@ -48,6 +48,14 @@ pub fn write_atomically(
         w.flush()
             .with_context(|| format!("{}: writing", path.display()))?;
     }
+    // The temporary file is private (0600); the finished one is an ordinary output file.
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::PermissionsExt;
+        tmp.as_file()
+            .set_permissions(std::fs::Permissions::from_mode(0o644))
+            .with_context(|| format!("{}: setting permissions", path.display()))?;
+    }
     tmp.persist(path).map_err(|e| e.error).with_context(|| {
         format!(
             "{}: cannot rename the finished file into place",
@@ -92,6 +100,62 @@ pub fn write_exr(path: &Path, layers: &Layers) -> Result<()> {
             .map_err(|e| anyhow::anyhow!("encoding EXR: {e}"))?;
         w.write_all(buf.get_ref())?;
         Ok(())
+    })
+}
+
+/// Reads back an EXR written by [`write_exr`] (one part, the twelve channels).
+pub fn read_exr(path: &Path) -> Result<crate::film::Layers> {
+    use exr::prelude::*;
+    let image = read()
+        .no_deep_data()
+        .largest_resolution_level()
+        .all_channels()
+        .all_layers()
+        .all_attributes()
+        .from_file(path)
+        .map_err(|e| anyhow::anyhow!("{}: reading EXR: {e}", path.display()))?;
+    if image.layer_data.len() != 1 {
+        anyhow::bail!(
+            "{}: {} parts, expected one",
+            path.display(),
+            image.layer_data.len()
+        );
+    }
+    let layer = &image.layer_data[0];
+    let (w, h) = (layer.size.0, layer.size.1);
+    let mut planes: Vec<Vec<Vec3>> = vec![vec![Vec3::ZERO; w * h]; 4];
+    let mut seen = 0;
+    for ch in &layer.channel_data.list {
+        let name = ch.name.to_string();
+        let (plane, c) = match name.split_once('.') {
+            None => (0, name.as_str()),
+            Some(("direct", c)) => (1, c),
+            Some(("caustic", c)) => (2, c),
+            Some(("specular", c)) => (3, c),
+            _ => continue,
+        };
+        let Some(c) = ["R", "G", "B"].iter().position(|&s| s == c) else {
+            continue;
+        };
+        for (px, v) in planes[plane].iter_mut().zip(ch.sample_data.values_as_f32()) {
+            px[c] = v;
+        }
+        seen += 1;
+    }
+    if seen != 12 {
+        anyhow::bail!("{}: {seen} of the 12 expected channels", path.display());
+    }
+    let specular = planes.pop().unwrap_or_default();
+    let caustic = planes.pop().unwrap_or_default();
+    let direct = planes.pop().unwrap_or_default();
+    let beauty = planes.pop().unwrap_or_default();
+    Ok(crate::film::Layers {
+        width: w as u32,
+        height: h as u32,
+        beauty,
+        direct,
+        caustic,
+        specular,
     })
 }
 
@@ -199,6 +263,7 @@ mod tests {
             let expect: Vec<f32> = img.iter().map(|p| p[c]).collect();
             assert_eq!(v, &expect, "{name}");
         }
+        assert_eq!(read_exr(&path).unwrap(), l);
         // No temporary left behind.
         assert_eq!(std::fs::read_dir(dir.path()).unwrap().count(), 1);
     }

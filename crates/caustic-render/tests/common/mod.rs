@@ -1,0 +1,190 @@
+//! The mirror scene of SCENES.md built in memory (no glTF loader, no photon tracer), and a way
+//! to render it with the library.
+
+#![allow(dead_code)]
+
+use caustic_render::estimate::{EstimateSettings, Filter};
+use caustic_render::film::Layers;
+use caustic_render::view::{ViewSettings, render_view};
+use caustic_render::whitted::{CausticMap, TraceSettings, Whitted};
+use glam::{Mat3, Quat, Vec3};
+use photon_map::PhotonMap;
+use scene::{Camera, Light, LightKind, Material, Scene, TriangleDesc};
+
+pub fn look_at(name: &str, eye: Vec3, target: Vec3, yfov_deg: f32, w: u32, h: u32) -> Camera {
+    let f = (target - eye).normalize();
+    let r = f.cross(Vec3::Y).normalize();
+    let u = r.cross(f);
+    Camera {
+        name: name.into(),
+        position: eye,
+        rotation: Quat::from_mat3(&Mat3::from_cols(r, u, -f)),
+        yfov: yfov_deg.to_radians(),
+        width: w,
+        height: h,
+    }
+}
+
+fn quad(c: [Vec3; 4], n: Vec3, material: u32, object: u32) -> [TriangleDesc; 2] {
+    let t = |a: usize, b: usize, d: usize| TriangleDesc {
+        positions: [c[a], c[b], c[d]],
+        normals: Some([n; 3]),
+        colors: None,
+        material,
+        object,
+    };
+    [t(0, 1, 2), t(0, 2, 3)]
+}
+
+/// The mirror scene with the given floor material, rendered at `w` x `h`.
+pub fn mirror_scene(floor: Material, w: u32, h: u32) -> Scene {
+    let mut tris = Vec::new();
+    tris.extend(quad(
+        [
+            Vec3::new(-2.0, 0.0, -2.0),
+            Vec3::new(-2.0, 0.0, 2.0),
+            Vec3::new(2.0, 0.0, 2.0),
+            Vec3::new(2.0, 0.0, -2.0),
+        ],
+        Vec3::Y,
+        0,
+        0,
+    ));
+    tris.extend(quad(
+        [
+            Vec3::new(-1.0, 0.0, -1.0),
+            Vec3::new(-1.0, 1.0, -1.0),
+            Vec3::new(-1.0, 1.0, 1.0),
+            Vec3::new(-1.0, 0.0, 1.0),
+        ],
+        Vec3::X,
+        1,
+        1,
+    ));
+    let materials = vec![
+        floor,
+        Material::Mirror {
+            reflectance: Vec3::ONE,
+        },
+    ];
+    let lights = vec![Light {
+        name: "light".into(),
+        position: Vec3::new(-0.5, 0.5, 0.0),
+        intensity: Vec3::ONE,
+        kind: LightKind::Point,
+    }];
+    let cameras = vec![look_at(
+        "camera",
+        Vec3::new(1.8, 1.6, 1.6),
+        Vec3::new(-0.3, 0.0, 0.0),
+        45.0,
+        w,
+        h,
+    )];
+    Scene::from_triangles(
+        std::path::Path::new("mirror (in memory)"),
+        tris,
+        materials,
+        lights,
+        cameras,
+    )
+    .expect("mirror scene")
+}
+
+pub fn render(
+    scene: &Scene,
+    map: &PhotonMap,
+    nearest: usize,
+    max_radius: f32,
+    spp: usize,
+) -> Layers {
+    let estimate = EstimateSettings {
+        nearest,
+        max_radius,
+        filter: Filter::None,
+    };
+    let tracer = Whitted {
+        scene,
+        caustics: CausticMap::new(map, estimate),
+        settings: TraceSettings::default(),
+    };
+    let view = render_view(
+        &tracer,
+        &scene.cameras[0],
+        &ViewSettings {
+            spp,
+            adaptive: None,
+            seed: 3,
+        },
+        nearest,
+        &indicatif::ProgressBar::hidden(),
+    );
+    assert_eq!(view.counters.non_finite_samples, 0);
+    view.layers
+}
+
+/// Path of another workspace binary (photon-balance, photon-trace) in this test's profile
+/// directory, built when absent.
+pub fn workspace_bin(name: &str) -> std::path::PathBuf {
+    let exe = std::env::current_exe().expect("test executable path");
+    let dir = exe
+        .parent()
+        .and_then(|d| d.parent())
+        .expect("target/<profile>/deps")
+        .to_path_buf();
+    let path = dir.join(format!("{name}{}", std::env::consts::EXE_SUFFIX));
+    if !path.exists() {
+        let mut cargo = std::process::Command::new(env!("CARGO"));
+        cargo.args(["build", "-q", "-p", name, "--bin", name]);
+        if dir.file_name().is_some_and(|p| p == "release") {
+            cargo.arg("--release");
+        }
+        assert!(
+            cargo.status().expect("cargo build").success(),
+            "building {name}"
+        );
+    }
+    path
+}
+
+/// The workspace root (where scenes/ lives).
+pub fn root() -> std::path::PathBuf {
+    std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
+}
+
+/// Writes the analytic caustic photons of the mirror scene as a stream tagged with the scene
+/// hash of `hash_of`, and balances it with photon-balance (`--unbalanced` when asked).
+pub fn mirror_map(
+    dir: &std::path::Path,
+    name: &str,
+    hash_of: &std::path::Path,
+    emitted: u64,
+    unbalanced: bool,
+) -> std::path::PathBuf {
+    use caustic_render::closed_form::MirrorSetup;
+    let photons = MirrorSetup::canonical().photons(emitted, 5);
+    let stream = dir.join(format!("{name}.stream"));
+    let info = photon_map::StreamInfo {
+        scene_hash: photon_map::scene_hash(hash_of).expect("scene hash"),
+        seed: 5,
+        shard: (0, 1),
+        tool: "test".into(),
+    };
+    let f = std::fs::File::create(&stream).unwrap();
+    let mut w = photon_map::StreamWriter::new(std::io::BufWriter::new(f), info).unwrap();
+    w.push_all(&photons).unwrap();
+    w.finish(emitted).unwrap();
+    let map = dir.join(format!("{name}.pm"));
+    let mut cmd = std::process::Command::new(workspace_bin("photon-balance"));
+    cmd.arg(&stream).arg("-o").arg(&map);
+    if unbalanced {
+        cmd.arg("--unbalanced");
+    }
+    let out = cmd.output().unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    map
+}

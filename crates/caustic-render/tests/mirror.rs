@@ -1,0 +1,65 @@
+//! The caustic layer of the mirror scene against its closed form (SCENES.md), with photons
+//! generated analytically (independent of the photon tracer). The full-size target (1e6
+//! photons, N = 500: bias within 1%, RMS within 6%) is measured by scripts/mirror-error; here a
+//! smaller image and N = 200, with bounds loosened accordingly: the bias allows N/(N-1) - 1 =
+//! 0.5%, RGBE's 0.2% and the blur of a convex E over the disc; the RMS weighted by L (the
+//! issue's measure) is about 1.5/sqrt(N) on this view because L varies fifty-fold over it.
+
+mod common;
+
+use caustic_render::closed_form::{MirrorSetup, caustic_error};
+use glam::Vec3;
+use photon_map::PhotonMap;
+use scene::Material;
+
+fn check(floor: Material, emitted: u64, nearest: usize, bias_max: f64, rms_max: f64) {
+    let scene = common::mirror_scene(floor, 160, 120);
+    let setup = MirrorSetup::canonical();
+    let photons = setup.photons(emitted, 11);
+    assert!(photons.len() as u64 > emitted / 10);
+    let map = PhotonMap::balanced_in_memory(photons, emitted);
+    let t = std::time::Instant::now();
+    let layers = common::render(&scene, &map, nearest, 0.25, 1);
+    eprintln!("render {:.2} s", t.elapsed().as_secs_f64());
+    let err = caustic_error(&scene, &scene.cameras[0], &layers.caustic, &setup, 3, 0.1);
+    eprintln!("{floor:?}: {err:?}");
+    assert!(err.pixels > 2000, "{err:?}");
+    assert!(err.mean_relative_bias.abs() < bias_max, "{err:?}");
+    assert!(err.relative_rms < rms_max, "{err:?}");
+    // A kNN estimate's own relative noise is about 1/sqrt(N) per pixel.
+    assert!(
+        err.pixel_relative_rms < 1.3 / (nearest as f64).sqrt(),
+        "{err:?}"
+    );
+    // Beauty is exactly direct + caustic.
+    for i in 0..layers.beauty.len() {
+        assert_eq!(layers.beauty[i], layers.direct[i] + layers.caustic[i]);
+    }
+}
+
+#[test]
+fn lambertian_floor_matches_the_closed_form() {
+    check(
+        Material::Lambert {
+            albedo: Vec3::splat(0.5),
+        },
+        1_000_000,
+        200,
+        0.025,
+        2.2 / 200f64.sqrt(),
+    );
+}
+
+#[test]
+fn schlick_floor_matches_the_closed_form() {
+    check(
+        Material::Schlick {
+            color: Vec3::splat(0.5),
+            sigma: 0.2,
+        },
+        1_000_000,
+        200,
+        0.025,
+        2.2 / 200f64.sqrt(),
+    );
+}
