@@ -119,12 +119,12 @@ pub fn run<W: Write>(
         while at < range.end {
             let end = (at + BATCH).min(range.end);
             let (caustics, c) = trace_batch(scene, &emitter, opts.seed, at..end);
-            records.clear();
-            records.extend(
-                caustics
-                    .iter()
-                    .map(|c| Photon::new(c.position, c.power, c.incoming)),
-            );
+            // Quantising (RGBE, direction angles) is done in parallel too.
+            caustics
+                .par_iter()
+                .with_min_len(1024)
+                .map(|c| Photon::new(c.position, c.power, c.incoming))
+                .collect_into_vec(&mut records);
             writer.push_all(&records)?;
             counts += c;
             at = end;

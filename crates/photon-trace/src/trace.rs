@@ -74,7 +74,7 @@ pub fn trace_photon_observed(
         return Fate::Absorbed;
     }
     let mut power = power;
-    let mut ray = photon_ray(origin, direction);
+    let mut ray = Ray::new(origin, direction);
     let mut media = MediumStack::new();
     let mut specular_bounces = 0u32;
     for _ in 0..MAX_BOUNCES {
@@ -131,7 +131,7 @@ pub fn trace_photon_observed(
                     Interface::False => {
                         // Inside a medium of higher priority: not a boundary, go straight on.
                         cross(&mut media);
-                        ray = photon_ray(hit.spawn(d), d);
+                        ray = Ray::new(hit.spawn(d), d);
                         continue;
                     }
                     Interface::True { eta_i, eta_t } => (eta_i, eta_t),
@@ -163,16 +163,9 @@ pub fn trace_photon_observed(
             }
         };
         specular_bounces += 1;
-        ray = photon_ray(hit.spawn(next), next);
+        ray = Ray::new(hit.spawn(next), next);
     }
     Fate::Capped
-}
-
-/// A ray with negative zeros in the direction turned positive (`-0 + 0 = +0`): the BVH
-/// traversal misses everything for directions with a -0.0 component (seen with obvhs 0.4 on
-/// axis-aligned rays such as `-Vec3::Y`).
-fn photon_ray(origin: Vec3, direction: Vec3) -> Ray {
-    Ray::new(origin, direction + Vec3::ZERO)
 }
 
 /// Mirror reflection about the shading normal, or about the geometric normal when the shading
@@ -379,7 +372,7 @@ mod tests {
         let s = scene(floor(0).to_vec(), vec![Material::Black]);
         let mut rng = PhotonRng::new(0, 0);
         let o = Vec3::new(0.1, 1.0, 0.3);
-        // -Vec3::Y has negative zeros (see `photon_ray`).
+        // -Vec3::Y has negative zeros (once missed by the BVH traversal).
         assert_eq!(
             trace_photon(&s, o, -Vec3::Y, Vec3::ONE, &mut rng),
             Fate::Absorbed
