@@ -15,7 +15,7 @@ use std::time::Instant;
 
 use glam::Vec3;
 use photon_trace::rng::PhotonRng;
-use photon_trace::{Emitter, trace_batch, trace_photon_observed};
+use photon_trace::{Aiming, Emitter, trace_batch, trace_photon_observed};
 use rayon::prelude::*;
 use scene::{Ray, Scene};
 
@@ -54,7 +54,7 @@ fn ray_rate(scene: &Scene, n: u64, full: bool) -> f64 {
 }
 
 fn photon_rate(scene: &Scene, n: u64) -> (f64, u64) {
-    let emitter = Emitter::new(scene, n, false);
+    let emitter = Emitter::new(scene, n, Aiming::Projected);
     let t = Instant::now();
     let (caustics, counts) = trace_batch(scene, &emitter, 1, 0..n);
     let rate = n as f64 / t.elapsed().as_secs_f64();
@@ -64,7 +64,7 @@ fn photon_rate(scene: &Scene, n: u64) -> (f64, u64) {
 
 /// The rays the tracer casts for photons 0..n (seed 1, as in `photon_rate`).
 fn record_rays(scene: &Scene, n: u64) -> Vec<Ray> {
-    let emitter = Emitter::new(scene, n, false);
+    let emitter = Emitter::new(scene, n, Aiming::Projected);
     let mut rays = Vec::new();
     for k in 0..n {
         let mut rng = PhotonRng::new(1, k);

@@ -14,6 +14,7 @@
 
 use glam::{DVec3, Vec3};
 
+use crate::projection::ProjectionMap;
 use crate::rng::PhotonRng;
 
 /// A cone of directions around `axis`: all `w` with `w . axis >= cos_max`.
@@ -155,7 +156,13 @@ pub struct Aim {
     cones: Vec<Cone>,
     /// Cumulative solid angles, for choosing a cone in proportion to its solid angle.
     cumulative: Vec<f64>,
+    /// A projection map mixed in with weight [`MAP_FRACTION`].
+    map: Option<ProjectionMap>,
 }
+
+/// Fraction of the photons drawn from the projection map when there is one; the rest come from
+/// the cones, which keeps the density positive wherever the map might have missed an object.
+pub const MAP_FRACTION: f32 = 0.9;
 
 impl Aim {
     /// Emission over the whole sphere of directions (the unaimed reference).
@@ -196,7 +203,11 @@ impl Aim {
                 acc
             })
             .collect();
-        Aim { cones, cumulative }
+        Aim {
+            cones,
+            cumulative,
+            map: None,
+        }
     }
 
     pub fn is_empty(&self) -> bool {
@@ -207,18 +218,55 @@ impl Aim {
         &self.cones
     }
 
+    /// Mixes in a projection map (when it covers clearly less than the cones: otherwise it
+    /// would not help). Returns whether it was kept.
+    pub fn with_map(&mut self, map: Option<ProjectionMap>) -> bool {
+        self.map = map.filter(|m| m.solid_angle() < 0.7 * self.total_solid_angle());
+        self.map.is_some()
+    }
+
+    pub fn map(&self) -> Option<&ProjectionMap> {
+        self.map.as_ref()
+    }
+
+    /// Whether a cone holds the direction.
+    pub fn contains(&self, w: Vec3) -> bool {
+        let wd = w.as_dvec3();
+        self.cones.iter().any(|c| c.contains(wd))
+    }
+
     /// Sum of the cones' solid angles (an upper bound of the union's).
     pub fn total_solid_angle(&self) -> f64 {
         self.cumulative.last().copied().unwrap_or(0.0)
     }
 
-    /// A direction in the union of the cones and its weight, the inverse of its density
-    /// (steradians): `sum(Omega) / n(w)`. None when there are no cones.
+    /// A direction and its weight, the inverse of its density (steradians): `sum(Omega) / n(w)`
+    /// over the union of the cones, or with a projection map the inverse of the mixture's
+    /// density. None when there are no cones.
     pub fn sample(&self, rng: &mut PhotonRng) -> Option<(Vec3, f64)> {
         let total = self.total_solid_angle();
         if total <= 0.0 {
             return None;
         }
+        let Some(map) = &self.map else {
+            return Some(self.sample_cones(rng, total));
+        };
+        let f = MAP_FRACTION as f64;
+        let cone_density = |w: Vec3| {
+            let wd = w.as_dvec3();
+            self.cones.iter().filter(|c| c.contains(wd)).count() as f64 / total
+        };
+        let (w, density) = if rng.next_f32() < MAP_FRACTION {
+            let (w, cell) = map.sample(rng.next_f64(), rng.next_f32(), rng.next_f32());
+            (w, f * map.density(cell) + (1.0 - f) * cone_density(w))
+        } else {
+            let (w, inv) = self.sample_cones(rng, total);
+            (w, f * map.density(map.cell_of(w)) + (1.0 - f) / inv)
+        };
+        Some((w, 1.0 / density))
+    }
+
+    fn sample_cones(&self, rng: &mut PhotonRng, total: f64) -> (Vec3, f64) {
         let i = if self.cones.len() == 1 {
             0
         } else {
@@ -237,7 +285,7 @@ impl Aim {
             .enumerate()
             .filter(|&(j, c)| j != i && c.contains(wd))
             .count();
-        Some((w, total / (1 + others) as f64))
+        (w, total / (1 + others) as f64)
     }
 }
 

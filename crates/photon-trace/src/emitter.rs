@@ -9,9 +9,10 @@
 use std::ops::Range;
 
 use glam::Vec3;
-use scene::{Light, LightKind, Scene};
+use scene::{Light, LightKind, Ray, Scene};
 
 use crate::emission::{Aim, Bounds, Cone};
+use crate::projection::ProjectionMap;
 use crate::rng::PhotonRng;
 use crate::shard::split;
 
@@ -43,10 +44,25 @@ pub struct Emission {
     pub power: Vec3,
 }
 
+/// Where photons are emitted.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default, clap::ValueEnum)]
+pub enum Aiming {
+    /// Over the whole sphere of directions (the unbiasedness reference).
+    Uniform,
+    /// Inside the bounding cones of the specular objects.
+    Cones,
+    /// Mostly through the cells of a projection map, mixed with the cones.
+    #[default]
+    Projected,
+}
+
+/// Projection map resolution (rows x 2 rows equal-area cells, about 0.5 degrees).
+pub const MAP_ROWS: u32 = 256;
+
 impl Emitter {
     /// Split `total` photons between the scene's lights in proportion to their power, each
-    /// aimed at the scene's specular objects (or over the whole sphere when `uniform`).
-    pub fn new(scene: &Scene, total: u64, uniform: bool) -> Emitter {
+    /// aimed at the scene's specular objects as `aiming` says.
+    pub fn new(scene: &Scene, total: u64, aiming: Aiming) -> Emitter {
         let objects: Vec<Bounds> = scene
             .specular_objects()
             .iter()
@@ -65,7 +81,8 @@ impl Emitter {
             .zip(ranges)
             .enumerate()
             .map(|(i, (light, range)): (usize, (&Light, Range<u64>))| {
-                let aim = if uniform {
+                let n = range.end - range.start;
+                let mut aim = if aiming == Aiming::Uniform {
                     Aim::uniform()
                 } else {
                     let towards = Aim::towards(light.position, &objects);
@@ -88,7 +105,16 @@ impl Emitter {
                         LightKind::Point => towards,
                     }
                 };
-                let n = range.end - range.start;
+                if aiming == Aiming::Projected && n > 0 {
+                    let map = ProjectionMap::build(MAP_ROWS, 2 * MAP_ROWS, |d| {
+                        aim.contains(d)
+                            && light.radiant_intensity(d).max_element() > 0.0
+                            && scene
+                                .intersect(&Ray::new(light.position, d))
+                                .is_some_and(|h| scene.material(&h).is_specular())
+                    });
+                    aim.with_map(map);
+                }
                 LightPlan {
                     light: i,
                     name: light.name.clone(),
@@ -169,7 +195,7 @@ mod tests {
         ];
         let s = scene_with(lights);
         let total = 10_000;
-        let e = Emitter::new(&s, total, false);
+        let e = Emitter::new(&s, total, Aiming::Cones);
         assert_eq!(e.lights[0].range, 0..2500);
         assert_eq!(e.lights[1].range, 2500..10_000);
         let obj = s.specular_objects()[0];
@@ -211,7 +237,7 @@ mod tests {
         for direction in [Vec3::NEG_Y, Vec3::Y] {
             let s = scene_with(vec![spot(direction, 0.5, 1.0)]);
             let n = 200_000;
-            let e = Emitter::new(&s, n, false);
+            let e = Emitter::new(&s, n, Aiming::Cones);
             let cos_outer = 1.0f32.to_radians().cos();
             let mut total = 0.0f64;
             for k in 0..n {
@@ -228,7 +254,7 @@ mod tests {
         // A wide spot aimed at the object: emission towards the object, full intensity there;
         // aimed away: towards the object, but with no power.
         let towards = scene_with(vec![spot(Vec3::NEG_Y, 30.0, 40.0)]);
-        let e = Emitter::new(&towards, 1000, false);
+        let e = Emitter::new(&towards, 1000, Aiming::Cones);
         let omega = e.lights[0].aim.total_solid_angle();
         assert!(omega < 0.05, "aimed at the object: {omega} sr");
         for k in 0..1000 {
@@ -236,7 +262,7 @@ mod tests {
             assert!((em.power.x as f64 - omega).abs() < 1e-5 * omega);
         }
         let away = scene_with(vec![spot(Vec3::Y, 30.0, 40.0)]);
-        let e = Emitter::new(&away, 1000, false);
+        let e = Emitter::new(&away, 1000, Aiming::Cones);
         for k in 0..1000 {
             let em = e.emit(&away, k, &mut PhotonRng::new(0, k)).unwrap();
             assert_eq!(em.power, Vec3::ZERO);

@@ -9,9 +9,9 @@
 //! (`--shard i/n`, [`shard::Shard`]) are contiguous blocks of the one photon sequence.
 //!
 //! ```no_run
-//! use photon_trace::{Options, Shard, run};
+//! use photon_trace::{Aiming, Options, Shard, run};
 //! let scene = scene::Scene::load("scenes/mirror.gltf".as_ref()).unwrap();
-//! let opts = Options { photons: 100_000, seed: 1, shard: Shard::WHOLE, uniform_emission: false };
+//! let opts = Options { photons: 100_000, seed: 1, shard: Shard::WHOLE, aiming: Aiming::Projected };
 //! let (bytes, stats) = run(&scene, "mirror", 0, &opts, Vec::new(), &mut |_| {}).unwrap();
 //! eprintln!("{} stored, {} bytes", stats.photons_stored, bytes.len());
 //! ```
@@ -19,13 +19,14 @@
 pub mod emission;
 pub mod emitter;
 pub mod output;
+pub mod projection;
 pub mod rng;
 pub mod run;
 pub mod shard;
 pub mod stats;
 pub mod trace;
 
-pub use emitter::Emitter;
+pub use emitter::{Aiming, Emitter};
 pub use run::{Options, run, trace_batch, trace_range};
 pub use shard::Shard;
 pub use stats::{Counts, RunStats};

@@ -7,7 +7,7 @@ use std::process::ExitCode;
 use anyhow::{Context, Result, bail};
 use clap::Parser;
 use photon_trace::output::{is_broken_pipe, write_atomically};
-use photon_trace::{Options, RunStats, Shard, run};
+use photon_trace::{Aiming, Options, RunStats, Shard, run};
 
 /// Emit photons towards the specular objects of a glTF scene, follow them through mirrors and
 /// glass, and write the caustic photons (an unbalanced photon stream) to stdout or a file.
@@ -31,10 +31,10 @@ struct Args {
     /// Write the run's statistics as JSON.
     #[arg(long)]
     stats: Option<PathBuf>,
-    /// Emit over the whole sphere instead of towards the specular objects (for checking that
+    /// Where to emit: projected (default), cones, or uniform over the sphere (for checking that
     /// aiming does not bias; converges far more slowly).
-    #[arg(long, hide = true)]
-    uniform_emission: bool,
+    #[arg(long, hide = true, value_enum, default_value_t = Aiming::Projected)]
+    emission: Aiming,
 }
 
 fn main() -> ExitCode {
@@ -65,7 +65,7 @@ fn real_main() -> Result<()> {
         photons: args.photons,
         seed: args.seed,
         shard: args.shard,
-        uniform_emission: args.uniform_emission,
+        aiming: args.emission,
     };
     if !scene.has_specular() {
         eprintln!(

@@ -9,7 +9,7 @@ use photon_map::{MapError, Photon, StreamInfo, StreamWriter};
 use rayon::prelude::*;
 use scene::Scene;
 
-use crate::emitter::Emitter;
+use crate::emitter::{Aiming, Emitter};
 use crate::rng::PhotonRng;
 use crate::shard::Shard;
 use crate::stats::{Counts, LightStats, RunStats};
@@ -27,9 +27,9 @@ pub struct Options {
     pub photons: u64,
     pub seed: u64,
     pub shard: Shard,
-    /// Emit over the whole sphere instead of aiming at the specular objects (the unbiasedness
-    /// reference; much slower to converge).
-    pub uniform_emission: bool,
+    /// Where photons are emitted (the default aims through a projection map; uniform is the
+    /// unbiasedness reference, much slower to converge).
+    pub aiming: Aiming,
 }
 
 /// Traces photons `range` (global numbers) and appends the caustic photons in order.
@@ -100,7 +100,7 @@ pub fn run<W: Write>(
     progress: &mut dyn FnMut(u64),
 ) -> Result<(W, RunStats), MapError> {
     let start = Instant::now();
-    let emitter = Emitter::new(scene, opts.photons, opts.uniform_emission);
+    let emitter = Emitter::new(scene, opts.photons, opts.aiming);
     let range = opts.shard.range(opts.photons);
     let info = StreamInfo {
         scene_hash,
@@ -161,6 +161,7 @@ pub fn run<W: Write>(
                 name: l.name.clone(),
                 photons: l.range.end - l.range.start,
                 cone_solid_angle: l.aim.total_solid_angle(),
+                map_solid_angle: l.aim.map().map(|m| m.solid_angle()),
             })
             .collect(),
     };

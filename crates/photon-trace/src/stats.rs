@@ -41,6 +41,8 @@ pub struct LightStats {
     /// Sum of the solid angles of the cones aimed at the specular objects (sr; an upper bound
     /// of the union's solid angle; 4 pi for uniform emission).
     pub cone_solid_angle: f64,
+    /// Solid angle of the projection map's marked cells (sr), when one is used.
+    pub map_solid_angle: Option<f64>,
 }
 
 /// The `--stats` JSON document.

@@ -5,7 +5,7 @@
 use std::path::PathBuf;
 
 use glam::DVec3;
-use photon_trace::{Emitter, trace_batch};
+use photon_trace::{Aiming, Emitter, trace_batch};
 use scene::Scene;
 
 fn load(name: &str) -> Scene {
@@ -14,8 +14,8 @@ fn load(name: &str) -> Scene {
 }
 
 /// Caustic power stored (per channel: mean over emitted photons) and its standard error.
-fn caustic_power(scene: &Scene, photons: u64, seed: u64, uniform: bool) -> (DVec3, DVec3) {
-    let emitter = Emitter::new(scene, photons, uniform);
+fn caustic_power(scene: &Scene, photons: u64, seed: u64, aiming: Aiming) -> (DVec3, DVec3) {
+    let emitter = Emitter::new(scene, photons, aiming);
     let (caustics, counts) = trace_batch(scene, &emitter, seed, 0..photons);
     assert_eq!(counts.emitted, photons);
     let n = photons as f64;
@@ -31,15 +31,24 @@ fn caustic_power(scene: &Scene, photons: u64, seed: u64, uniform: bool) -> (DVec
 
 fn check(name: &str, aimed_photons: u64, uniform_photons: u64) {
     let scene = load(name);
-    let (a, ea) = caustic_power(&scene, aimed_photons, 1, false);
-    let (u, eu) = caustic_power(&scene, uniform_photons, 2, true);
-    eprintln!("{name}: aimed {a} +- {ea}, uniform {u} +- {eu}");
+    let (u, eu) = caustic_power(&scene, uniform_photons, 2, Aiming::Uniform);
+    for aiming in [Aiming::Projected, Aiming::Cones] {
+        let (a, ea) = caustic_power(&scene, aimed_photons, 1, aiming);
+        eprintln!(
+            "{name}: {aiming:?} {} +- {}, uniform {} +- {}",
+            a.x, ea.x, u.x, eu.x
+        );
+        compare(name, aiming, (a, ea), (u, eu));
+    }
+}
+
+fn compare(name: &str, aiming: Aiming, (a, ea): (DVec3, DVec3), (u, eu): (DVec3, DVec3)) {
     for ch in 0..3 {
         let sigma = (ea[ch] * ea[ch] + eu[ch] * eu[ch]).sqrt();
         assert!(a[ch] > 0.0);
         assert!(
             (a[ch] - u[ch]).abs() < 4.0 * sigma,
-            "{name} channel {ch}: aimed {} +- {}, uniform {} +- {}",
+            "{name} channel {ch}: {aiming:?} {} +- {}, uniform {} +- {}",
             a[ch],
             ea[ch],
             u[ch],

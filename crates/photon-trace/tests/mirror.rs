@@ -7,7 +7,7 @@ use std::path::PathBuf;
 
 use glam::DVec3;
 use photon_map::Photon;
-use photon_trace::{Emitter, trace_batch};
+use photon_trace::{Aiming, Emitter, trace_batch};
 use scene::Scene;
 
 fn scene_path(name: &str) -> PathBuf {
@@ -100,9 +100,15 @@ fn mirror_scene() -> Scene {
 #[test]
 fn floor_caustic_power_matches_the_closed_form() {
     let scene = mirror_scene();
+    for aiming in [Aiming::Projected, Aiming::Cones] {
+        closed_form_check(&scene, aiming);
+    }
+}
+
+fn closed_form_check(scene: &Scene, aiming: Aiming) {
     let photons = 400_000u64;
-    let emitter = Emitter::new(&scene, photons, false);
-    let (caustics, counts) = trace_batch(&scene, &emitter, 17, 0..photons);
+    let emitter = Emitter::new(scene, photons, aiming);
+    let (caustics, counts) = trace_batch(scene, &emitter, 17, 0..photons);
     assert_eq!(counts.emitted, photons);
     assert_eq!(counts.stored as usize, caustics.len());
     assert!(
@@ -135,14 +141,14 @@ fn floor_caustic_power_matches_the_closed_form() {
     let err = ((sum2 / n - mean * mean) / n).map(f64::sqrt);
     let expected = analytic_floor_power();
     eprintln!(
-        "floor caustic power: traced {} +- {} W ({} of {photons} photons stored), closed form {expected} W",
+        "{aiming:?}: floor caustic power traced {} +- {} W ({} of {photons} photons stored), closed form {expected} W",
         mean.y, err.y, counts.stored
     );
     for ch in 0..3 {
         let (m, e) = (mean[ch], err[ch]);
         assert!(
             (m - expected).abs() < 4.0 * e,
-            "channel {ch}: traced {m} +- {e} W, closed form {expected} W"
+            "{aiming:?} channel {ch}: traced {m} +- {e} W, closed form {expected} W"
         );
         // The bound must be meaningful: a few per cent at most.
         assert!(e < 0.02 * expected, "error bar {e} too wide for {expected}");
@@ -153,7 +159,7 @@ fn floor_caustic_power_matches_the_closed_form() {
 fn stored_directions_point_at_the_image_source() {
     let scene = mirror_scene();
     let photons = 50_000u64;
-    let emitter = Emitter::new(&scene, photons, false);
+    let emitter = Emitter::new(&scene, photons, Aiming::Projected);
     let (caustics, _) = trace_batch(&scene, &emitter, 3, 0..photons);
     assert!(!caustics.is_empty());
     // The 20-byte record's direction quantisation: at most 0.8 degrees (photon-map's bound).

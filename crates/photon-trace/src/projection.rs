@@ -1,0 +1,185 @@
+//! The projection map (Jensen): for one light, a grid over the sphere of directions marking
+//! the cells through which the light sees a specular surface first. Cells are equal-area
+//! (rows uniform in cos(theta), columns uniform in phi), so a marked cell is chosen uniformly
+//! and a direction drawn uniformly inside it.
+//!
+//! The map is built by casting a few rays per cell and then grown by one cell in every
+//! direction, so it may still miss a thin object. It is therefore used only as one part of a
+//! mixture with the conservative bounding cones ([`crate::emission::Aim`]): the density of the
+//! mixture is positive wherever a cone is, so the estimate stays unbiased, and the map puts most
+//! photons where they make caustics.
+
+use glam::Vec3;
+use rayon::prelude::*;
+
+/// A projection map of `rows` x `cols` equal-area cells.
+#[derive(Clone, Debug)]
+pub struct ProjectionMap {
+    rows: u32,
+    cols: u32,
+    /// One bit per cell.
+    mask: Vec<u64>,
+    /// The marked cells, in index order (for uniform choice).
+    marked: Vec<u32>,
+}
+
+/// Rays cast per cell while building (a fixed 2 x 2 stratified pattern: no randomness, so every
+/// shard builds the same map).
+const STRATA: u32 = 2;
+
+impl ProjectionMap {
+    /// Marks the cells where `sees_specular(direction)` holds for one of the probe directions,
+    /// grown by one cell. None when nothing is marked.
+    pub fn build(
+        rows: u32,
+        cols: u32,
+        sees_specular: impl Fn(Vec3) -> bool + Sync,
+    ) -> Option<ProjectionMap> {
+        let cells = rows * cols;
+        let hit: Vec<bool> = (0..cells)
+            .into_par_iter()
+            .map(|c| {
+                (0..STRATA * STRATA).any(|s| {
+                    let u = ((s % STRATA) as f32 + 0.5) / STRATA as f32;
+                    let v = ((s / STRATA) as f32 + 0.5) / STRATA as f32;
+                    sees_specular(cell_direction(rows, cols, c, u, v))
+                })
+            })
+            .collect();
+        let mut mask = vec![0u64; (cells as usize).div_ceil(64)];
+        for r in 0..rows as i64 {
+            for c in 0..cols as i64 {
+                if !hit[(r * cols as i64 + c) as usize] {
+                    continue;
+                }
+                for dr in -1..=1 {
+                    let rr = r + dr;
+                    if rr < 0 || rr >= rows as i64 {
+                        continue;
+                    }
+                    // Next to a pole, a cell's neighbours span every column.
+                    let span: Vec<i64> = if rr == 0 || rr == rows as i64 - 1 {
+                        (0..cols as i64).collect()
+                    } else {
+                        vec![-1, 0, 1]
+                            .into_iter()
+                            .map(|dc| (c + dc).rem_euclid(cols as i64))
+                            .collect()
+                    };
+                    for cc in span {
+                        let i = (rr * cols as i64 + cc) as usize;
+                        mask[i / 64] |= 1 << (i % 64);
+                    }
+                }
+            }
+        }
+        let marked: Vec<u32> = (0..cells)
+            .filter(|&i| mask[i as usize / 64] >> (i % 64) & 1 == 1)
+            .collect();
+        if marked.is_empty() {
+            return None;
+        }
+        Some(ProjectionMap {
+            rows,
+            cols,
+            mask,
+            marked,
+        })
+    }
+
+    pub fn cell_solid_angle(&self) -> f64 {
+        4.0 * std::f64::consts::PI / (self.rows as f64 * self.cols as f64)
+    }
+
+    /// Solid angle of the marked cells.
+    pub fn solid_angle(&self) -> f64 {
+        self.marked.len() as f64 * self.cell_solid_angle()
+    }
+
+    /// The cell holding a unit direction.
+    pub fn cell_of(&self, d: Vec3) -> u32 {
+        let r = (((1.0 - d.z) * 0.5 * self.rows as f32) as u32).min(self.rows - 1);
+        let phi = d.y.atan2(d.x).rem_euclid(std::f32::consts::TAU);
+        let c = ((phi / std::f32::consts::TAU * self.cols as f32) as u32).min(self.cols - 1);
+        r * self.cols + c
+    }
+
+    pub fn is_marked(&self, cell: u32) -> bool {
+        self.mask[cell as usize / 64] >> (cell % 64) & 1 == 1
+    }
+
+    /// Density (per steradian) of [`ProjectionMap::sample`] at a direction in `cell`.
+    pub fn density(&self, cell: u32) -> f64 {
+        if self.is_marked(cell) {
+            1.0 / self.solid_angle()
+        } else {
+            0.0
+        }
+    }
+
+    /// A direction uniform over the marked cells, and its cell, from three uniform numbers.
+    pub fn sample(&self, pick: f64, u: f32, v: f32) -> (Vec3, u32) {
+        let k = ((pick * self.marked.len() as f64) as usize).min(self.marked.len() - 1);
+        let cell = self.marked[k];
+        (cell_direction(self.rows, self.cols, cell, u, v), cell)
+    }
+}
+
+/// The direction at (u, v) in [0, 1)^2 inside cell `c`, uniform in solid angle.
+fn cell_direction(rows: u32, cols: u32, c: u32, u: f32, v: f32) -> Vec3 {
+    let (r, col) = (c / cols, c % cols);
+    let z = 1.0 - 2.0 * (r as f32 + u) / rows as f32;
+    let phi = std::f32::consts::TAU * (col as f32 + v) / cols as f32;
+    let s = (1.0 - z * z).max(0.0).sqrt();
+    let (sp, cp) = phi.sin_cos();
+    Vec3::new(s * cp, s * sp, z).normalize()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::rng::PhotonRng;
+
+    #[test]
+    fn samples_fall_in_their_cell_and_cells_are_found_again() {
+        let map = ProjectionMap::build(64, 128, |d| d.x > 0.5 && d.z.abs() < 0.3).unwrap();
+        for k in 0..20_000 {
+            let mut r = PhotonRng::new(1, k);
+            let (d, cell) = map.sample(r.next_f64(), r.next_f32(), r.next_f32());
+            assert!((d.length() - 1.0).abs() < 1e-5);
+            assert!(map.is_marked(cell));
+            // Away from cell borders the direction maps back to its cell.
+            let found = map.cell_of(d);
+            let (fr, fc) = (found / 128, found % 128);
+            let (cr, cc) = (cell / 128, cell % 128);
+            assert!(fr.abs_diff(cr) <= 1 && (fc.abs_diff(cc) <= 1 || fc.abs_diff(cc) == 127));
+        }
+    }
+
+    #[test]
+    fn marks_cover_the_probed_region_grown_by_a_cell() {
+        // A cap of directions: every direction in it lies in a marked cell, and the marked
+        // solid angle is the cap's plus a rim of about one cell.
+        let cap = |d: Vec3| d.dot(Vec3::new(0.6, 0.0, 0.8)) > 0.95;
+        let map = ProjectionMap::build(128, 256, cap).unwrap();
+        let mut inside = 0;
+        for k in 0..100_000 {
+            let mut r = PhotonRng::new(2, k);
+            let z = 1.0 - 2.0 * r.next_f32();
+            let phi = std::f32::consts::TAU * r.next_f32();
+            let s = (1.0 - z * z).sqrt();
+            let d = Vec3::new(s * phi.cos(), s * phi.sin(), z);
+            if cap(d) {
+                inside += 1;
+                assert!(
+                    map.is_marked(map.cell_of(d)),
+                    "{d} in the cap but not marked"
+                );
+            }
+        }
+        assert!(inside > 1000);
+        let cap_omega = 2.0 * std::f64::consts::PI * 0.05;
+        assert!(map.solid_angle() > cap_omega && map.solid_angle() < 1.6 * cap_omega);
+        assert!(ProjectionMap::build(16, 32, |_| false).is_none());
+    }
+}
