@@ -452,6 +452,62 @@ mod tests {
         assert!(Cone::around_box(Vec3::ZERO, Vec3::splat(-1.0), Vec3::ONE).is_none());
     }
 
+    /// With a projection map mixed in, the weights still integrate exactly once over the cones'
+    /// union, also where the map missed part of it.
+    #[test]
+    fn the_map_mixture_keeps_every_integral() {
+        let spheres = [
+            Bounds::sphere(Vec3::new(2.0, 0.0, 0.0), 1.0),
+            Bounds::sphere(Vec3::new(2.0, 1.0, 0.5), 1.0),
+        ];
+        let mut aim = Aim::towards(Vec3::ZERO, &spheres);
+        // A map that sees only part of the first cone (as if it missed an object).
+        let part = |d: Vec3| d.x > 0.9 && d.y < 0.0;
+        let map = ProjectionMap::build(128, 256, part);
+        assert!(aim.with_map(map));
+        let n = 400_000u64;
+        let (mut all, mut all2, mut inside, mut inside2) = (0.0, 0.0, 0.0, 0.0);
+        for k in 0..n {
+            let (w, wgt) = aim.sample(&mut PhotonRng::new(31, k)).unwrap();
+            if aim.contains(w) {
+                all += wgt;
+                all2 += wgt * wgt;
+            }
+            if part(w) {
+                inside += wgt;
+                inside2 += wgt * wgt;
+            }
+        }
+        let mean_err = |s: f64, s2: f64| {
+            let m = s / n as f64;
+            (m, ((s2 / n as f64 - m * m) / n as f64).sqrt())
+        };
+        let (union, union_err) = mean_err(all, all2);
+        let (partial, partial_err) = mean_err(inside, inside2);
+        // Brute force over uniform directions.
+        let m = 2_000_000u64;
+        let (mut in_union, mut in_part) = (0u64, 0u64);
+        for k in 0..m {
+            let mut r = PhotonRng::new(32, k);
+            let w = Cone::sphere().sample(r.next_f64(), r.next_f32());
+            in_union += aim.contains(w) as u64;
+            in_part += part(w) as u64;
+        }
+        for (est, err, hits, what) in [
+            (union, union_err, in_union, "union"),
+            (partial, partial_err, in_part, "mapped part"),
+        ] {
+            let p = hits as f64 / m as f64;
+            let brute = 4.0 * PI * p;
+            let brute_err = 4.0 * PI * (p * (1.0 - p) / m as f64).sqrt();
+            let bound = 4.0 * (err * err + brute_err * brute_err).sqrt();
+            assert!(
+                (est - brute).abs() < bound,
+                "{what}: {est} +- {err} vs brute force {brute} +- {brute_err}"
+            );
+        }
+    }
+
     #[test]
     fn uniform_weight_is_four_pi() {
         let aim = Aim::uniform();
