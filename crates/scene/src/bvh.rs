@@ -11,6 +11,7 @@ use obvhs::{
 };
 
 use crate::Ray;
+use crate::geometry::Packed;
 
 /// Builds without spatial pre-splits, so the primitive order is a permutation of the input.
 pub fn build(triangles: &[Triangle]) -> CwBvh {
@@ -52,10 +53,10 @@ pub fn to_bvh_ray(ray: &Ray, scale: f32) -> BvhRay {
 /// Closest hit: (index in `triangles`, t in world units), with `triangles` in the BVH's
 /// primitive order and coordinates times `scale`.
 #[inline]
-pub fn closest(bvh: &CwBvh, triangles: &[Triangle], scale: f32, ray: &Ray) -> Option<(u32, f32)> {
+pub fn closest(bvh: &CwBvh, triangles: &[Packed], scale: f32, ray: &Ray) -> Option<(u32, f32)> {
     let mut hit = RayHit::none();
     if bvh.ray_traverse(to_bvh_ray(ray, scale), &mut hit, |r, id| {
-        triangles[id].intersect(r)
+        triangles[id].tri.intersect(r)
     }) {
         Some((hit.primitive_id, hit.t / scale))
     } else {
@@ -65,6 +66,8 @@ pub fn closest(bvh: &CwBvh, triangles: &[Triangle], scale: f32, ray: &Ray) -> Op
 
 /// Whether anything is hit in (0, t_max).
 #[inline]
-pub fn any(bvh: &CwBvh, triangles: &[Triangle], scale: f32, ray: &Ray) -> bool {
-    !bvh.ray_traverse_miss(to_bvh_ray(ray, scale), |r, id| triangles[id].intersect(r))
+pub fn any(bvh: &CwBvh, triangles: &[Packed], scale: f32, ray: &Ray) -> bool {
+    !bvh.ray_traverse_miss(to_bvh_ray(ray, scale), |r, id| {
+        triangles[id].tri.intersect(r)
+    })
 }

@@ -43,21 +43,33 @@ pub fn check(p: &[Vec3; 3]) -> Result<Vec3, Rejected> {
     Ok(c / len)
 }
 
+/// A triangle (in BVH coordinates) with what a hit needs of it besides the shading normals,
+/// in one cache line: traversal and the hit record touch the same line.
+#[derive(Clone, Copy, Debug)]
+#[repr(C, align(64))]
+pub(crate) struct Packed {
+    pub tri: Triangle,
+    pub material: u32,
+    /// Index of the triangle in the input order (the loader's), independent of the BVH.
+    pub original: u32,
+    /// FLIP: the front (the side the shading normals point to) is against the
+    /// counter-clockwise winding. SMOOTH: `Geometry::shading` holds its vertex normals.
+    pub flags: u32,
+}
+
+pub(crate) const FLIP: u32 = 1;
+pub(crate) const SMOOTH: u32 = 2;
+
 /// Triangles reordered once to the BVH's primitive order, so traversal indexes them directly.
 pub struct Geometry {
     pub(crate) bvh: obvhs::cwbvh::CwBvh,
     /// In BVH coordinates: world times `scale` (see [`bvh::normalising_scale`]).
-    pub(crate) triangles: Vec<Triangle>,
+    pub(crate) triangles: Vec<Packed>,
     pub(crate) scale: f32,
-    /// Unit geometric normal of each triangle, on the side its shading normals (or, without
-    /// them, its counter-clockwise winding) call the front.
-    pub(crate) normals_geometric: Vec<Vec3>,
-    pub(crate) normals_shading: Vec<[Vec3; 3]>,
+    /// Unit shading normals per triangle; empty when no triangle has any.
+    pub(crate) shading: Vec<[Vec3; 3]>,
     /// Empty when no triangle has vertex colours.
     pub(crate) colors: Vec<[Vec3; 3]>,
-    pub(crate) materials: Vec<u32>,
-    /// Index of each triangle in the input order (the loader's), independent of the BVH.
-    pub(crate) original: Vec<u32>,
 }
 
 impl Geometry {
@@ -88,35 +100,43 @@ impl Geometry {
             "obvhs without pre-splits keeps one entry per triangle"
         );
         let any_color = input.iter().any(|t| t.colors.is_some());
+        let any_normals = input.iter().any(|t| t.normals.is_some());
         let mut g = Geometry {
             triangles: Vec::with_capacity(order.len()),
             scale,
-            normals_geometric: Vec::with_capacity(order.len()),
-            normals_shading: Vec::with_capacity(order.len()),
+            shading: Vec::new(),
             colors: Vec::new(),
-            materials: Vec::with_capacity(order.len()),
-            original: order.iter().map(|&i| ids[i as usize]).collect(),
             bvh: obvhs::cwbvh::CwBvh::default(),
         };
         for &i in order {
             let t = &input[i as usize];
-            g.triangles.push(tris[i as usize]);
             let p = t.positions;
             let face = (p[1] - p[0]).cross(p[2] - p[0]).normalize_or(Vec3::Y);
-            let ng = match t.normals {
-                Some(n) if face.dot(n[0] + n[1] + n[2]) < 0.0 => -face,
-                _ => face,
-            };
-            g.normals_geometric.push(ng);
-            let ns = t
+            let flip = t
                 .normals
-                .map(|n| n.map(|v| v.normalize_or(ng)))
-                .unwrap_or([ng; 3]);
-            g.normals_shading.push(ns);
+                .is_some_and(|n| face.dot(n[0] + n[1] + n[2]) < 0.0);
+            let ng = if flip { -face } else { face };
+            let mut flags = if flip { FLIP } else { 0 };
+            // Vertex normals all equal to the face normal (a flat quad's) need no interpolation.
+            let flat = t
+                .normals
+                .is_none_or(|n| n.iter().all(|v| v.normalize_or_zero().dot(ng) > 1.0 - 1e-7));
+            if !flat {
+                flags |= SMOOTH;
+            }
+            g.triangles.push(Packed {
+                tri: tris[i as usize],
+                material: t.material,
+                original: ids[i as usize],
+                flags,
+            });
+            if any_normals {
+                let n = t.normals.map(|n| n.map(|v| v.normalize_or(ng)));
+                g.shading.push(n.unwrap_or([ng; 3]));
+            }
             if any_color {
                 g.colors.push(t.colors.unwrap_or([Vec3::ONE; 3]));
             }
-            g.materials.push(t.material);
         }
         g.bvh = bvh;
         Some(g)

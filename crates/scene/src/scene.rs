@@ -180,6 +180,15 @@ impl Scene {
         bvh::closest(&g.bvh, &g.triangles, g.scale, ray)
     }
 
+    /// The triangles' world positions, in the scene's internal (BVH) order.
+    pub fn triangle_positions(&self) -> impl Iterator<Item = [Vec3; 3]> + '_ {
+        let unscale = 1.0 / self.geometry.scale;
+        self.geometry
+            .triangles
+            .iter()
+            .map(move |t| [t.tri.v0, t.tri.v1, t.tri.v2].map(|v| Vec3::from(v) * unscale))
+    }
+
     /// Whether anything is hit with t in (0, ray.t_max): shadow rays.
     #[inline]
     pub fn occluded(&self, ray: &Ray) -> bool {
@@ -190,7 +199,8 @@ impl Scene {
     fn hit_record(&self, ray: &Ray, id: u32, t: f32) -> Hit {
         let g = &self.geometry;
         let i = id as usize;
-        let tri = &g.triangles[i];
+        let packed = &g.triangles[i];
+        let tri = &packed.tri;
         // Back to world units: exact, the scale is a power of two.
         let unscale = 1.0 / g.scale;
         let (v0, v1, v2) = (
@@ -218,9 +228,18 @@ impl Scene {
         }
         let w = 1.0 - u - v;
         let position = v0 + e1 * u + e2 * v;
-        let ng = g.normals_geometric[i];
-        let n = &g.normals_shading[i];
-        let shading_normal = (n[0] * w + n[1] * u + n[2] * v).normalize_or(ng);
+        let face = e1.cross(e2).normalize_or(Vec3::Y);
+        let ng = if packed.flags & geometry::FLIP != 0 {
+            -face
+        } else {
+            face
+        };
+        let shading_normal = if packed.flags & geometry::SMOOTH != 0 {
+            let n = &g.shading[i];
+            (n[0] * w + n[1] * u + n[2] * v).normalize_or(ng)
+        } else {
+            ng
+        };
         let color = match g.colors.get(i) {
             Some(c) => c[0] * w + c[1] * u + c[2] * v,
             None => Vec3::ONE,
@@ -231,8 +250,8 @@ impl Scene {
             geometric_normal: ng,
             shading_normal,
             barycentrics: Vec2::new(u, v),
-            primitive: g.original[i],
-            material: g.materials[i],
+            primitive: packed.original,
+            material: packed.material,
             color,
             error: offset::position_error(v0, v1, v2),
         }
