@@ -1,7 +1,8 @@
 //! `photon-balance`: reads one or more photon streams (stdin when none is named), merges
-//! them, builds the paper's left-balanced kd-tree in place (or, with `--unbalanced`, the
-//! arrival-order tree of its comparison) and writes the map to `-o FILE` (atomically) or
-//! stdout.
+//! them, balances the kd-tree in place and writes the map to `-o FILE` (atomically) or
+//! stdout. Layouts: by default the balanced tree in in-order layout with leaf buckets (the
+//! fastest to search); `--heap` the paper's left-balanced heap; `--unbalanced` the
+//! arrival-order tree of the paper's comparison.
 //!
 //! ```text
 //! photon-trace scenes/ring.gltf --photons 1000000 | photon-balance > ring.pm
@@ -26,8 +27,16 @@ struct Args {
     #[arg(short, long)]
     output: Option<PathBuf>,
     /// Write the arrival-order (unbalanced) tree of the paper's comparison.
-    #[arg(long)]
+    #[arg(long, conflicts_with = "heap")]
     unbalanced: bool,
+    /// Write the paper's left-balanced kd-tree in heap order (children of node i at 2i and
+    /// 2i+1) instead of the default bucketed in-order layout.
+    #[arg(long)]
+    heap: bool,
+    /// Leaf bucket size of the default layout.
+    #[arg(long, default_value_t = photon_map::DEFAULT_BUCKET,
+          value_parser = clap::value_parser!(u32).range(1..=4096))]
+    bucket: u32,
     /// Also write the report as JSON to this file.
     #[arg(long)]
     stats: Option<PathBuf>,
@@ -78,6 +87,15 @@ fn read_input(name: &str, r: impl Read, photons: &mut Vec<Photon>) -> Result<pho
     Ok(reader.header().clone())
 }
 
+fn layout_name(layout: Layout) -> &'static str {
+    match layout {
+        Layout::Unbalanced => "unbalanced (arrival-order tree)",
+        Layout::Balanced => "balanced (heap)",
+        Layout::Bucketed => "balanced (bucketed)",
+        Layout::Stream => "stream",
+    }
+}
+
 fn main() -> Result<()> {
     let args = Args::parse();
     if args.output.is_none() && io::stdout().is_terminal() {
@@ -119,10 +137,17 @@ fn main() -> Result<()> {
     }
     let layout = if args.unbalanced {
         Layout::Unbalanced
-    } else {
+    } else if args.heap {
         Layout::Balanced
+    } else {
+        Layout::Bucketed
     };
-    let (header, warnings) = merge_headers(&headers, layout)?;
+    let (mut header, warnings) = merge_headers(&headers, layout)?;
+    header.bucket = if layout == Layout::Bucketed {
+        args.bucket
+    } else {
+        0
+    };
     for w in &warnings {
         eprintln!("photon-balance: warning: {w}");
     }
@@ -136,11 +161,16 @@ fn main() -> Result<()> {
     let t_read = t0.elapsed().as_secs_f64();
 
     let t1 = Instant::now();
-    let links = if args.unbalanced {
-        Some(build_unbalanced(&mut photons))
-    } else {
-        photon_map::balance(&mut photons);
-        None
+    let links = match layout {
+        Layout::Unbalanced => Some(build_unbalanced(&mut photons)),
+        Layout::Balanced => {
+            photon_map::balance(&mut photons);
+            None
+        }
+        _ => {
+            photon_map::balance_bucketed(&mut photons, args.bucket as usize);
+            None
+        }
     };
     let t_balance = t1.elapsed().as_secs_f64();
 
@@ -188,7 +218,7 @@ fn main() -> Result<()> {
             "photons": photons.len(),
             "photons_emitted": header.photons_emitted,
             "inputs": headers.len(),
-            "layout": if args.unbalanced { "unbalanced" } else { "balanced" },
+            "layout": layout_name(layout),
             "seconds": total,
             "read_seconds": t_read,
             "balance_seconds": t_balance,

@@ -79,7 +79,8 @@ fn stdin_to_stdout_balances() {
         "{err}"
     );
     let map = PhotonMap::from_bytes(&out.stdout, "stdout").unwrap();
-    assert_eq!(map.layout(), Layout::Balanced);
+    assert_eq!(map.layout(), Layout::Bucketed);
+    assert_eq!(map.header().bucket, photon_map::DEFAULT_BUCKET);
     assert_eq!(map.len(), 20_000);
     assert_eq!(map.header().photons_emitted, 50_000);
     assert_eq!(map.header().scene_hash, 7);
@@ -134,6 +135,24 @@ fn unbalanced_flag_writes_the_arrival_order_tree() {
     assert_eq!(map.layout(), Layout::Unbalanced);
     assert_eq!(map.len(), 3000);
     assert_exact(&map);
+}
+
+#[test]
+fn heap_flag_writes_the_papers_layout() {
+    let dir = tempfile::tempdir().unwrap();
+    let s = stream(3000, 1, 1, (0, 1), 3000);
+    let out = run(&["--heap", "-o", "h.pm"], &s, dir.path());
+    assert!(out.status.success(), "{}", stderr(&out));
+    let map = PhotonMap::open(&dir.path().join("h.pm")).unwrap();
+    assert_eq!(map.layout(), Layout::Balanced);
+    assert_exact(&map);
+    let out = run(&["--bucket", "4", "-o", "b.pm"], &s, dir.path());
+    assert!(out.status.success(), "{}", stderr(&out));
+    let map = PhotonMap::open(&dir.path().join("b.pm")).unwrap();
+    assert_eq!(map.header().bucket, 4);
+    assert_exact(&map);
+    let out = run(&["--heap", "--unbalanced", "-o", "x.pm"], &s, dir.path());
+    assert!(!out.status.success());
 }
 
 #[test]

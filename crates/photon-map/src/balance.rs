@@ -162,6 +162,71 @@ pub(crate) fn check_heap(photons: &[Photon]) -> Result<(), (usize, &'static str)
     Ok(())
 }
 
+fn bucketed(ps: &mut [Photon], bucket: usize) {
+    let m = ps.len();
+    if m <= bucket {
+        ps.iter_mut().for_each(|p| p.set_axis(AXIS_LEAF));
+        return;
+    }
+    let axis = axis_of_largest_extent(ps);
+    let mid = m / 2;
+    ps.select_nth_unstable_by(mid, |a, b| a.position[axis].total_cmp(&b.position[axis]));
+    ps[mid].set_axis(axis as u16);
+    let (left, rest) = ps.split_at_mut(mid);
+    let right = &mut rest[1..];
+    if m >= PARALLEL_MIN {
+        rayon::join(|| bucketed(left, bucket), || bucketed(right, bucket));
+    } else {
+        bucketed(left, bucket);
+        bucketed(right, bucket);
+    }
+}
+
+/// Balances `photons` in place into [`crate::Layout::Bucketed`]: the same median splits on
+/// the axis of largest extent, left in in-order layout (range `[lo, hi)` has its median at
+/// `lo + (hi - lo) / 2`; the left half is `[lo, mid)`), stopping at ranges of at most
+/// `bucket` photons, which stay unordered. One pass, no permutation, no extra memory.
+pub fn balance_bucketed(photons: &mut [Photon], bucket: usize) {
+    bucketed(photons, bucket.max(1));
+}
+
+/// Checks the bucketed layout (every photon inside the box of its ancestors' splits).
+pub(crate) fn check_bucketed(
+    photons: &[Photon],
+    bucket: usize,
+) -> Result<(), (usize, &'static str)> {
+    let bucket = bucket.max(1);
+    let mut stack: Vec<(usize, usize, [f32; 3], [f32; 3])> = Vec::with_capacity(64);
+    stack.push((0, photons.len(), [f32::NEG_INFINITY; 3], [f32::INFINITY; 3]));
+    let inside = |p: &Photon, lo: &[f32; 3], hi: &[f32; 3]| {
+        (0..3).all(|k| p.position[k] >= lo[k] && p.position[k] <= hi[k])
+    };
+    while let Some((a, b, lo, hi)) = stack.pop() {
+        if b - a <= bucket {
+            if let Some(k) = (a..b).find(|&k| !inside(&photons[k], &lo, &hi)) {
+                return Err((k, "is outside its bucket's split planes"));
+            }
+            continue;
+        }
+        let mid = a + (b - a) / 2;
+        let p = &photons[mid];
+        if !inside(p, &lo, &hi) {
+            return Err((mid, "is outside its subtree's split planes"));
+        }
+        let axis = p.axis();
+        if axis > 2 {
+            return Err((mid, "is an inner node without a split axis"));
+        }
+        let s = p.position[axis];
+        let (mut hl, mut lr) = (hi, lo);
+        hl[axis] = s;
+        lr[axis] = s;
+        stack.push((a, mid, lo, hl));
+        stack.push((mid + 1, b, lr, hi));
+    }
+    Ok(())
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -240,6 +305,14 @@ mod tests {
             let mut after = before.clone();
             balance(&mut after);
             check_is_permutation_and_tree(&before, &after);
+            for bucket in [1, 2, 5, 32] {
+                let mut after = before.clone();
+                balance_bucketed(&mut after, bucket);
+                assert!(check_bucketed(&after, bucket).is_ok());
+                let mut k: Vec<u16> = after.iter().map(|p| p.kind()).collect();
+                k.sort();
+                assert_eq!(k, (0..before.len() as u16).collect::<Vec<_>>());
+            }
         }
     }
 

@@ -13,6 +13,8 @@
 //!               (the writer learns the counts only at the end: nothing is buffered)
 //!   balanced:   header.photons_stored x 20-byte photons in heap order (node i at index i-1,
 //!               children 2i and 2i+1)
+//!   bucketed:   n x 20-byte photons, the same tree in in-order layout with leaf buckets of
+//!               header.bucket photons (see `Layout::Bucketed`)
 //!   unbalanced: n x 20-byte photons in arrival order, then n x [u32 LE left, u32 LE right]
 //!               child links (u32::MAX = none; the root is photon 0)
 //! end     8     end magic b"PMAPEND\0"
@@ -49,7 +51,17 @@ pub enum Layout {
     Balanced,
     /// The paper's comparison: an arrival-order kd-tree with side links.
     Unbalanced,
+    /// The same balanced kd-tree in in-order layout, every subtree a contiguous range,
+    /// subtrees of at most `Header::bucket` photons scanned as leaf buckets (the median of
+    /// a range `[lo, hi)` is at `lo + (hi - lo) / 2`). No pointers, 20 bytes per photon,
+    /// faster to search than the heap (contiguous leaves).
+    Bucketed,
 }
+
+/// Largest accepted leaf bucket.
+pub const MAX_BUCKET: u32 = 1 << 12;
+/// The default leaf bucket of [`Layout::Bucketed`].
+pub const DEFAULT_BUCKET: u32 = 32;
 
 /// What the tracer tells the writer at the start of a stream.
 #[derive(Clone, Debug, PartialEq, Eq, Serialize, Deserialize)]
@@ -84,6 +96,9 @@ pub struct Header {
     /// How many streams were merged into this file (1 for a single run).
     #[serde(default = "one")]
     pub inputs: u32,
+    /// Leaf bucket size of [`Layout::Bucketed`] (0 for the other layouts).
+    #[serde(default)]
+    pub bucket: u32,
 }
 
 fn one() -> u32 {
@@ -102,6 +117,11 @@ impl Header {
             photons_stored: 0,
             bounds: None,
             inputs: 1,
+            bucket: if layout == Layout::Bucketed {
+                DEFAULT_BUCKET
+            } else {
+                0
+            },
         }
     }
 
@@ -127,6 +147,12 @@ impl Header {
             && !(0..3).all(|i| lo[i].is_finite() && hi[i].is_finite() && lo[i] <= hi[i])
         {
             return bad(format!("invalid bounds {lo:?} .. {hi:?}"));
+        }
+        if (self.layout == Layout::Bucketed) != (self.bucket != 0) || self.bucket > MAX_BUCKET {
+            return bad(format!(
+                "invalid leaf bucket size {} for layout {:?}",
+                self.bucket, self.layout
+            ));
         }
         if self.layout != Layout::Stream && (self.bounds.is_some() != (self.photons_stored > 0)) {
             return bad("bounds missing or present for an empty map".to_string());
@@ -368,7 +394,7 @@ pub fn write_map<W: Write>(
     let what = "writing photon map";
     let bad = |p: String| Err(MapError::invalid(what, p));
     match (header.layout, links) {
-        (Layout::Balanced, None) => {}
+        (Layout::Balanced | Layout::Bucketed, None) => {}
         (Layout::Unbalanced, Some(l)) if l.len() == photons.len() => {}
         (layout, _) => return bad(format!("layout {layout:?} does not match the links given")),
     }
@@ -553,7 +579,7 @@ impl<R: Read> StreamReader<R> {
                 self.header.bounds = t.bounds;
                 self.header.check(&self.what)?;
             }
-            Layout::Balanced => self.check_map_bounds()?,
+            Layout::Balanced | Layout::Bucketed => self.check_map_bounds()?,
             Layout::Unbalanced => {
                 self.check_map_bounds()?;
                 // The links are not needed by a sequential reader: skip them, chunk-wise.

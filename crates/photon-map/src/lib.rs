@@ -31,12 +31,12 @@ mod photon;
 mod rgbe;
 mod unbalanced;
 
-pub use balance::{balance, heap_to_inorder, left_subtree_size};
+pub use balance::{balance, balance_bucketed, heap_to_inorder, left_subtree_size};
 pub use direction::{decode_direction, encode_direction};
 pub use error::MapError;
 pub use format::{
-    FORMAT_VERSION, Header, Layout, MAGIC, MAX_CHUNK_RECORDS, StreamInfo, StreamReader,
-    StreamWriter, Trailer, read_stream, write_map,
+    DEFAULT_BUCKET, FORMAT_VERSION, Header, Layout, MAGIC, MAX_CHUNK_RECORDS, StreamInfo,
+    StreamReader, StreamWriter, Trailer, read_stream, write_map,
 };
 pub use identity::scene_hash;
 pub use map::PhotonMap;

@@ -8,10 +8,10 @@ use std::path::Path;
 use glam::Vec3;
 use memmap2::Mmap;
 
-use crate::balance::{balance, check_heap};
+use crate::balance::{balance, balance_bucketed, check_bucketed, check_heap};
 use crate::error::MapError;
-use crate::format::{END_MAGIC, Header, Layout, parse_prefix};
-use crate::nearest::{NearestPhotons, locate_heap, locate_linked};
+use crate::format::{DEFAULT_BUCKET, END_MAGIC, Header, Layout, parse_prefix};
+use crate::nearest::{NearestPhotons, locate_bucketed, locate_heap, locate_linked};
 use crate::photon::Photon;
 use crate::unbalanced::{build_unbalanced, check_linked};
 
@@ -73,7 +73,7 @@ impl PhotonMap {
                     "is a photon stream, not a map: balance it first (photon-balance)".into(),
                 );
             }
-            Layout::Balanced => 0u64,
+            Layout::Balanced | Layout::Bucketed => 0u64,
             Layout::Unbalanced => 8,
         };
         let n = header.photons_stored;
@@ -141,6 +141,7 @@ impl PhotonMap {
         }
         let tree = match self.header.layout {
             Layout::Balanced => check_heap(photons),
+            Layout::Bucketed => check_bucketed(photons, self.header.bucket as usize),
             _ => check_linked(photons, self.links()),
         };
         if let Err((i, problem)) = tree {
@@ -155,6 +156,24 @@ impl PhotonMap {
         Self::in_memory(photons, Vec::new(), Layout::Balanced, photons_emitted)
     }
 
+    /// A bucketed balanced map built in memory (the fast default layout of photon-balance).
+    pub fn bucketed_in_memory(photons: Vec<Photon>, photons_emitted: u64) -> PhotonMap {
+        Self::bucketed_in_memory_with(photons, photons_emitted, DEFAULT_BUCKET)
+    }
+
+    /// [`PhotonMap::bucketed_in_memory`] with a given leaf bucket size (1 ..= 4096).
+    pub fn bucketed_in_memory_with(
+        mut photons: Vec<Photon>,
+        photons_emitted: u64,
+        bucket: u32,
+    ) -> PhotonMap {
+        let bucket = bucket.clamp(1, crate::format::MAX_BUCKET);
+        balance_bucketed(&mut photons, bucket as usize);
+        let mut map = Self::in_memory(photons, Vec::new(), Layout::Bucketed, photons_emitted);
+        map.header.bucket = bucket;
+        map
+    }
+
     /// The arrival-order tree built in memory over `photons` as given.
     pub fn unbalanced_in_memory(mut photons: Vec<Photon>, photons_emitted: u64) -> PhotonMap {
         let links = build_unbalanced(&mut photons);
@@ -165,6 +184,11 @@ impl PhotonMap {
         let mut bounds = crate::format::Bounds::default();
         photons.iter().for_each(|p| bounds.add(p.position));
         let header = Header {
+            bucket: if layout == Layout::Bucketed {
+                DEFAULT_BUCKET
+            } else {
+                0
+            },
             layout,
             scene_hash: 0,
             seed: 0,
@@ -237,6 +261,9 @@ impl PhotonMap {
         let photons = self.photons();
         match self.header.layout {
             Layout::Unbalanced => locate_linked(photons, self.links(), x.to_array(), nearest),
+            Layout::Bucketed => {
+                locate_bucketed(photons, self.header.bucket as usize, x.to_array(), nearest)
+            }
             _ => locate_heap(photons, x.to_array(), nearest),
         }
         nearest.gather(photons);

@@ -18,15 +18,21 @@ pub fn dist2(a: [f32; 3], b: [f32; 3]) -> f32 {
 /// The result buffer of a nearest-photon query.
 pub struct NearestPhotons {
     n: usize,
-    /// Candidate squared distances and photon indices; a max-heap on `d2` once full.
-    d2: Vec<f32>,
-    idx: Vec<u32>,
+    /// Candidates (squared distance, photon index): `heap[..count]`, a max-heap on the
+    /// distance once full; `heap[n]` is a sentinel (-inf) so that sifting may always look at
+    /// both children without a bounds test.
+    heap: Box<[(f32, u32)]>,
+    count: usize,
     /// The current search radius squared: the query's maximum, then the heap's top.
     limit: f32,
-    /// Copies of the photons found (same order as `d2`), gathered at the end of a query.
+    /// The result of the last query, filled in by `gather`: distances, indices, photons.
+    d2: Vec<f32>,
+    idx: Vec<u32>,
     found: Vec<Photon>,
     /// Deferred far subtrees: (node, squared distance to its split plane).
     pub(crate) stack: Vec<(u32, f32)>,
+    /// Deferred far ranges of the bucketed layout: (lo, hi, plane distance squared).
+    pub(crate) ranges: Vec<(u32, u32, f32)>,
 }
 
 impl NearestPhotons {
@@ -35,11 +41,14 @@ impl NearestPhotons {
         let n = n.max(1);
         NearestPhotons {
             n,
+            heap: vec![(f32::NEG_INFINITY, 0); n + 1].into_boxed_slice(),
+            count: 0,
+            limit: 0.0,
             d2: Vec::with_capacity(n),
             idx: Vec::with_capacity(n),
-            limit: 0.0,
             found: Vec::with_capacity(n),
             stack: Vec::with_capacity(64),
+            ranges: Vec::with_capacity(64),
         }
     }
 
@@ -97,10 +106,9 @@ impl NearestPhotons {
     }
 
     pub(crate) fn start(&mut self, max_dist2: f32) {
-        self.d2.clear();
-        self.idx.clear();
-        self.found.clear();
+        self.count = 0;
         self.stack.clear();
+        self.ranges.clear();
         // NaN or negative radius: find nothing.
         self.limit = if max_dist2 >= 0.0 { max_dist2 } else { 0.0 };
     }
@@ -109,53 +117,57 @@ impl NearestPhotons {
     #[inline(always)]
     pub(crate) fn insert(&mut self, d2: f32, idx: u32) {
         debug_assert!(d2 < self.limit);
-        let len = self.d2.len();
-        if len < self.n {
-            self.d2.push(d2);
-            self.idx.push(idx);
-            if len + 1 == self.n {
+        if self.count < self.n {
+            self.heap[self.count] = (d2, idx);
+            self.count += 1;
+            if self.count == self.n {
                 // Full: heapify once (Jensen's trick), from now on the top is the radius.
                 for i in (0..self.n / 2).rev() {
-                    self.sift_down(i);
+                    self.sift_down(i, self.heap[i]);
                 }
-                self.limit = self.d2[0];
+                self.limit = self.heap[0].0;
             }
         } else {
-            self.d2[0] = d2;
-            self.idx[0] = idx;
-            self.sift_down(0);
-            self.limit = self.d2[0];
+            self.sift_down(0, (d2, idx));
+            self.limit = self.heap[0].0;
         }
     }
 
+    /// Places `e` at slot `i` of the full heap and sifts it down.
     #[inline(always)]
-    fn sift_down(&mut self, mut i: usize) {
-        let n = self.d2.len();
-        let (d, x) = (self.d2[i], self.idx[i]);
-        loop {
-            let mut c = 2 * i + 1;
-            if c >= n {
-                break;
+    fn sift_down(&mut self, mut i: usize, e: (f32, u32)) {
+        let n = self.n;
+        let h = self.heap.as_mut_ptr();
+        // SAFETY: c < n and c + 1 <= n, and the heap has n + 1 slots (slot n is the -inf
+        // sentinel, never larger than a real entry, so never chosen).
+        unsafe {
+            loop {
+                let mut c = 2 * i + 1;
+                if c >= n {
+                    break;
+                }
+                c += ((*h.add(c + 1)).0 > (*h.add(c)).0) as usize;
+                let child = *h.add(c);
+                if child.0 <= e.0 {
+                    break;
+                }
+                *h.add(i) = child;
+                i = c;
             }
-            // SAFETY-free fast path: indices are checked by the loop condition above.
-            if c + 1 < n && self.d2[c + 1] > self.d2[c] {
-                c += 1;
-            }
-            if self.d2[c] <= d {
-                break;
-            }
-            self.d2[i] = self.d2[c];
-            self.idx[i] = self.idx[c];
-            i = c;
+            *h.add(i) = e;
         }
-        self.d2[i] = d;
-        self.idx[i] = x;
     }
 
+    /// Fills in the result (distances, indices, photon copies) after a search.
     pub(crate) fn gather(&mut self, photons: &[Photon]) {
+        self.d2.clear();
+        self.idx.clear();
         self.found.clear();
-        self.found
-            .extend(self.idx.iter().map(|&i| photons[i as usize]));
+        for &(d, i) in &self.heap[..self.count] {
+            self.d2.push(d);
+            self.idx.push(i);
+            self.found.push(photons[i as usize]);
+        }
     }
 }
 
@@ -215,6 +227,56 @@ pub(crate) fn locate_heap(photons: &[Photon], x: [f32; 3], np: &mut NearestPhoto
                 None => return,
                 Some((node, plane2)) if plane2 < np.limit() => {
                     i = node as usize;
+                    break;
+                }
+                Some(_) => {}
+            }
+        }
+    }
+}
+
+/// Search of the bucketed in-order layout (see [`crate::Layout::Bucketed`]).
+pub(crate) fn locate_bucketed(
+    photons: &[Photon],
+    bucket: usize,
+    x: [f32; 3],
+    np: &mut NearestPhotons,
+) {
+    let bucket = bucket.max(1);
+    let (mut lo, mut hi) = (0usize, photons.len());
+    loop {
+        while hi - lo > bucket {
+            let mid = lo + (hi - lo) / 2;
+            let p = &photons[mid];
+            let axis = p.axis().min(2);
+            let delta = x[axis] - p.position[axis];
+            let plane2 = delta * delta;
+            let d2 = dist2(p.position, x);
+            if d2 < np.limit() {
+                np.insert(d2, mid as u32);
+            }
+            let (near, far) = if delta < 0.0 {
+                ((lo, mid), (mid + 1, hi))
+            } else {
+                ((mid + 1, hi), (lo, mid))
+            };
+            if plane2 < np.limit() && far.0 < far.1 {
+                np.ranges.push((far.0 as u32, far.1 as u32, plane2));
+            }
+            (lo, hi) = near;
+        }
+        // A leaf bucket: contiguous, scanned without bounds checks (one slice).
+        for (k, p) in photons[lo..hi].iter().enumerate() {
+            let d2 = dist2(p.position, x);
+            if d2 < np.limit() {
+                np.insert(d2, (lo + k) as u32);
+            }
+        }
+        loop {
+            match np.ranges.pop() {
+                None => return,
+                Some((a, b, plane2)) if plane2 < np.limit() => {
+                    (lo, hi) = (a as usize, b as usize);
                     break;
                 }
                 Some(_) => {}
@@ -328,6 +390,9 @@ mod tests {
             let photons: Vec<Photon> = pts.iter().map(|&p| photon(p)).collect();
             let maps = [
                 PhotonMap::balanced_in_memory(photons.clone(), 1),
+                PhotonMap::bucketed_in_memory(photons.clone(), 1),
+                PhotonMap::bucketed_in_memory_with(photons.clone(), 1, 1),
+                PhotonMap::bucketed_in_memory_with(photons.clone(), 1, 5),
                 PhotonMap::unbalanced_in_memory(photons.clone(), 1),
             ];
             let mut np = NearestPhotons::new(n);

@@ -50,6 +50,14 @@ pub fn balanced_file(n: usize) -> Vec<u8> {
     write_map(Vec::new(), &header(Layout::Balanced, &ps), &ps, None).unwrap()
 }
 
+pub fn bucketed_file(n: usize) -> Vec<u8> {
+    let mut ps = photons(n, 3);
+    photon_map::balance_bucketed(&mut ps, 8);
+    let mut h = header(Layout::Bucketed, &ps);
+    h.bucket = 8;
+    write_map(Vec::new(), &h, &ps, None).unwrap()
+}
+
 pub fn unbalanced_file(n: usize) -> Vec<u8> {
     let mut ps = photons(n, 2);
     let links = build_unbalanced(&mut ps);
@@ -79,6 +87,8 @@ fn balanced_and_unbalanced_files_open_and_search() {
     for (name, bytes, layout) in [
         ("b.pm", balanced_file(5000), Layout::Balanced),
         ("u.pm", unbalanced_file(5000), Layout::Unbalanced),
+        ("k.pm", bucketed_file(5000), Layout::Bucketed),
+        ("k1.pm", bucketed_file(3), Layout::Bucketed),
         ("e.pm", balanced_file(0), Layout::Balanced),
         ("one.pm", balanced_file(1), Layout::Balanced),
     ] {
@@ -130,6 +140,14 @@ fn broken_maps_give_clear_errors() {
     // Two records swapped: the kd-tree invariant is violated.
     let mut b = good.clone();
     let (r1, r2) = (body, body + 20 * 60);
+    let tmp: Vec<u8> = b[r1..r1 + 20].to_vec();
+    b.copy_within(r2..r2 + 20, r1);
+    b[r2..r2 + 20].copy_from_slice(&tmp);
+    assert!(open_err(&b).contains("corrupt kd-tree"), "{}", open_err(&b));
+    let good = bucketed_file(100);
+    let mut b = good.clone();
+    let body = good.len() - 100 * 20 - 8;
+    let (r1, r2) = (body, body + 20 * 99);
     let tmp: Vec<u8> = b[r1..r1 + 20].to_vec();
     b.copy_within(r2..r2 + 20, r1);
     b[r2..r2 + 20].copy_from_slice(&tmp);

@@ -50,7 +50,13 @@ fn header(layout: Layout, ps: &[Photon]) -> Header {
     h
 }
 
-fn samples() -> Vec<Vec<u8>> {
+static SAMPLES: std::sync::LazyLock<Vec<Vec<u8>>> = std::sync::LazyLock::new(make_samples);
+
+fn samples() -> &'static [Vec<u8>] {
+    &SAMPLES
+}
+
+fn make_samples() -> Vec<Vec<u8>> {
     let mut ps = photons(300);
     balance(&mut ps);
     let balanced = write_map(Vec::new(), &header(Layout::Balanced, &ps), &ps, None).unwrap();
@@ -63,6 +69,11 @@ fn samples() -> Vec<Vec<u8>> {
         Some(&links),
     )
     .unwrap();
+    let mut ps = photons(300);
+    photon_map::balance_bucketed(&mut ps, 8);
+    let mut h = header(Layout::Bucketed, &ps);
+    h.bucket = 8;
+    let bucketed = write_map(Vec::new(), &h, &ps, None).unwrap();
     let info = StreamInfo {
         scene_hash: 5,
         seed: 1,
@@ -72,7 +83,7 @@ fn samples() -> Vec<Vec<u8>> {
     let mut w = StreamWriter::new(Vec::new(), info).unwrap();
     w.push_all(&photons(5000)).unwrap();
     let stream = w.finish(9000).unwrap();
-    vec![balanced, unbalanced, stream]
+    vec![balanced, unbalanced, stream, bucketed]
 }
 
 /// Feeds `bytes` to both readers; whatever opens must be a consistent map.
@@ -113,7 +124,7 @@ proptest! {
     }
 
     #[test]
-    fn truncations(which in 0usize..3, cut in any::<prop::sample::Index>()) {
+    fn truncations(which in 0usize..4, cut in any::<prop::sample::Index>()) {
         let s = &samples()[which];
         let cut = cut.index(s.len());
         check(&s[..cut]);
@@ -122,7 +133,7 @@ proptest! {
     }
 
     #[test]
-    fn bit_flips(which in 0usize..3, flips in prop::collection::vec((any::<prop::sample::Index>(), 0u8..8), 1..4)) {
+    fn bit_flips(which in 0usize..4, flips in prop::collection::vec((any::<prop::sample::Index>(), 0u8..8), 1..4)) {
         let mut s = samples()[which].clone();
         for (i, bit) in flips {
             let i = i.index(s.len());
@@ -132,7 +143,7 @@ proptest! {
     }
 
     #[test]
-    fn overwritten_words(which in 0usize..3, at in any::<prop::sample::Index>(), word in prop_oneof![Just(u32::MAX), Just(0u32), Just(0x7fc0_0000), any::<u32>()]) {
+    fn overwritten_words(which in 0usize..4, at in any::<prop::sample::Index>(), word in prop_oneof![Just(u32::MAX), Just(0u32), Just(0x7fc0_0000), any::<u32>()]) {
         // Large counts, zero counts and NaNs dropped anywhere.
         let mut s = samples()[which].clone();
         let i = at.index(s.len().saturating_sub(4));
