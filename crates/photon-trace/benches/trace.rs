@@ -53,8 +53,8 @@ fn ray_rate(scene: &Scene, n: u64, full: bool) -> f64 {
     n as f64 / t.elapsed().as_secs_f64()
 }
 
-fn photon_rate(scene: &Scene, n: u64) -> (f64, u64) {
-    let emitter = Emitter::new(scene, n, Aiming::Projected);
+fn photon_rate(scene: &Scene, n: u64, aiming: Aiming) -> (f64, u64) {
+    let emitter = Emitter::new(scene, n, aiming);
     let t = Instant::now();
     let (caustics, counts) = trace_batch(scene, &emitter, 1, 0..n);
     let rate = n as f64 / t.elapsed().as_secs_f64();
@@ -63,8 +63,8 @@ fn photon_rate(scene: &Scene, n: u64) -> (f64, u64) {
 }
 
 /// The rays the tracer casts for photons 0..n (seed 1, as in `photon_rate`).
-fn record_rays(scene: &Scene, n: u64) -> Vec<Ray> {
-    let emitter = Emitter::new(scene, n, Aiming::Projected);
+fn record_rays(scene: &Scene, n: u64, aiming: Aiming) -> Vec<Ray> {
+    let emitter = Emitter::new(scene, n, aiming);
     let mut rays = Vec::new();
     for k in 0..n {
         let mut rng = PhotonRng::new(1, k);
@@ -99,17 +99,18 @@ fn main() {
         .and_then(|s| s.parse().ok())
         .unwrap_or(1_000_000);
     println!(
-        "{:<8} {:>7} {:>12} {:>12} {:>12} {:>6} {:>12} {:>10} {:>6} {:>10}",
+        "{:<8} {:<9} {:>3} {:>11} {:>11} {:>11} {:>6} {:>11} {:>6} {:>6} {:>11}",
         "scene",
-        "threads",
+        "aiming",
+        "thr",
         "raw rays/s",
         "hit rays/s",
         "photons/s",
         "ratio",
         "replay/s",
-        "rays/photon",
+        "rays/p",
         "effic.",
-        "stored"
+        "stored/s"
     );
     for name in ["ring", "sphere", "cognac"] {
         let path = root.join(format!("scenes/{name}.gltf"));
@@ -124,28 +125,32 @@ fn main() {
                 continue;
             }
         };
-        let recorded = photons.min(200_000);
-        let rays = record_rays(&scene, recorded);
-        let per_photon = rays.len() as f64 / recorded as f64;
-        for threads in [1, 2] {
-            let pool = rayon::ThreadPoolBuilder::new()
-                .num_threads(threads)
-                .build()
-                .expect("thread pool");
-            pool.install(|| {
-                // Warm up (page in the BVH), then measure each rate once over the same counts.
-                ray_rate(&scene, photons / 10, false);
-                let raw = ray_rate(&scene, photons, false);
-                let full = ray_rate(&scene, photons, true);
-                let (traced, stored) = photon_rate(&scene, photons);
-                let replay = replay_rate(&scene, &rays);
-                // The ratio is against the raw closest-hit rate (the stricter baseline).
-                println!(
-                    "{name:<8} {threads:>7} {raw:>12.0} {full:>12.0} {traced:>12.0} {:>6.2} {replay:>12.0} {per_photon:>10.2} {:>6.2} {stored:>10}",
-                    traced / raw,
-                    traced * per_photon / replay
-                );
-            });
+        for aiming in [Aiming::Cones, Aiming::Projected] {
+            let recorded = photons.min(200_000);
+            let rays = record_rays(&scene, recorded, aiming);
+            let per_photon = rays.len() as f64 / recorded as f64;
+            for threads in [1, 2] {
+                let pool = rayon::ThreadPoolBuilder::new()
+                    .num_threads(threads)
+                    .build()
+                    .expect("thread pool");
+                pool.install(|| {
+                    // Warm up (page in the BVH), then measure each rate once.
+                    ray_rate(&scene, photons / 10, false);
+                    let raw = ray_rate(&scene, photons, false);
+                    let full = ray_rate(&scene, photons, true);
+                    let (traced, stored) = photon_rate(&scene, photons, aiming);
+                    let replay = replay_rate(&scene, &rays);
+                    // The ratio is against the raw closest-hit rate (the stricter baseline).
+                    println!(
+                        "{name:<8} {:<9} {threads:>3} {raw:>11.0} {full:>11.0} {traced:>11.0} {:>6.2} {replay:>11.0} {per_photon:>6.2} {:>6.2} {:>11.0}",
+                        format!("{aiming:?}"),
+                        traced / raw,
+                        traced * per_photon / replay,
+                        traced * stored as f64 / photons as f64
+                    );
+                });
+            }
         }
     }
 }
