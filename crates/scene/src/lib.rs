@@ -3,6 +3,18 @@
 //! obvhs CWBVH with scale-independent self-intersection avoidance, and the materials of the
 //! paper: perfect mirror, smooth dielectric (with nested media), Lambert and Schlick.
 //!
+//! Scene conventions beyond SCENES.md:
+//! - nested dielectrics: a material's `extras` may carry `"priority": <integer>` (default 0);
+//!   where two solids overlap the higher priority is the medium present (Schmidt and Budge);
+//!   see [`MediumStack`]. A liquid in a glass: glass 2, liquid 1, the liquid's surface slightly
+//!   inside the glass wall.
+//! - Schlick receivers: `extras` `"schlick_sigma": s`, s in (0, 1].
+//! - image size: camera `extras` `{"width": W, "height": H}`, else 640 wide at the camera's
+//!   aspect ratio (4:3 when the file gives none).
+//! - surfaces are two-sided (`doubleSided` is not read); a dielectric's vertex normals (or its
+//!   winding, without them) point out of the solid.
+//! - [`Hit::primitive`] is the triangle's index in load order, stable across BVH builds.
+//!
 //! ```no_run
 //! use scene::{Scene, Ray};
 //! let scene = Scene::load(std::path::Path::new("scenes/ring.gltf")).unwrap();

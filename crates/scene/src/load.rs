@@ -275,6 +275,26 @@ fn read_primitive(
         }
         None => None,
     };
+    if let Some(acc) = prim.get(&gltf::Semantic::Colors(0)) {
+        use {DataType::*, Dimensions::*};
+        let ok = [
+            (U8, Vec3),
+            (U16, Vec3),
+            (F32, Vec3),
+            (U8, Vec4),
+            (U16, Vec4),
+            (F32, Vec4),
+        ];
+        check_accessor(&acc, "COLOR_0", &ok)?;
+    }
+    if let Some(acc) = prim.indices() {
+        use {DataType::*, Dimensions::*};
+        check_accessor(
+            &acc,
+            "indices",
+            &[(U8, Scalar), (U16, Scalar), (U32, Scalar)],
+        )?;
+    }
     let colors: Option<Vec<Vec3>> = match reader.read_colors(0) {
         Some(c) => {
             let c: Vec<Vec3> = c.into_rgb_f32().map(Vec3::from).collect();
@@ -363,11 +383,35 @@ fn read_primitive(
 }
 
 fn check_vec3_f32(acc: &gltf::Accessor, what: &str) -> Result<(), String> {
-    if acc.data_type() != DataType::F32 || acc.dimensions() != Dimensions::Vec3 {
+    check_accessor(acc, what, &[(DataType::F32, Dimensions::Vec3)])
+}
+
+/// Checks what the gltf crate's readers assume (they panic or misread otherwise): an allowed
+/// component type and shape, at least one element, a stride no smaller than an element.
+fn check_accessor(
+    acc: &gltf::Accessor,
+    what: &str,
+    allowed: &[(DataType, Dimensions)],
+) -> Result<(), String> {
+    if !allowed.contains(&(acc.data_type(), acc.dimensions())) {
         return Err(format!(
-            "{what} is {:?} {:?}, not float VEC3 (quantised meshes are not supported)",
+            "{what} is {:?} {:?}, which is not supported here (quantised meshes are not)",
             acc.data_type(),
             acc.dimensions()
+        ));
+    }
+    if acc.count() == 0 {
+        return Err(format!("{what} accessor has no elements"));
+    }
+    if acc.view().is_none() && acc.sparse().is_none() {
+        return Err(format!("{what} accessor has no buffer view"));
+    }
+    if let Some(stride) = acc.view().and_then(|v| v.stride())
+        && stride < acc.size()
+    {
+        return Err(format!(
+            "{what} byteStride {stride} is smaller than an element ({} bytes)",
+            acc.size()
         ));
     }
     Ok(())

@@ -50,6 +50,10 @@ impl Hit {
         let origin = self.spawn(d);
         let to = target - origin;
         let len = to.length();
+        if !(len > 0.0 && len.is_finite()) {
+            // Target on the surface itself: an empty segment, which nothing occludes.
+            return Ray::segment(origin, Vec3::Y, 0.0);
+        }
         Ray::segment(origin, to / len, len)
     }
 

@@ -387,6 +387,25 @@ fn bad_input_gives_one_clear_line() {
     );
     assert!(e.contains("schlick_sigma") && e.contains("Floor"), "{e}");
 
+    // Types the readers do not handle, an empty accessor, a too-small stride.
+    let e = error_of(
+        |d| d.json["accessors"][0]["componentType"] = json!(5123),
+        "quantised",
+    );
+    assert!(e.contains("POSITION") && e.contains("not supported"), "{e}");
+    let e = error_of(
+        |d| d.json["accessors"][2]["type"] = json!("VEC2"),
+        "indextype",
+    );
+    assert!(e.contains("indices"), "{e}");
+    let e = error_of(|d| d.json["accessors"][0]["count"] = json!(0), "zero");
+    assert!(e.contains("no elements"), "{e}");
+    let e = error_of(
+        |d| d.json["bufferViews"][0]["byteStride"] = json!(4),
+        "stride",
+    );
+    assert!(e.contains("byteStride"), "{e}");
+
     // Missing .bin.
     let dir = tempfile::tempdir().unwrap();
     let p = blender_like().write_gltf(dir.path(), "nobin");
