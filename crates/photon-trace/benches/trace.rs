@@ -3,6 +3,9 @@
 //! (`Scene::intersect_raw`, incoherent rays: origins uniform in the scene's bounds, directions
 //! uniform on the sphere; the rate with the full hit record is printed too).
 //!
+//! All rates are per CPU-second of this process (the machine is shared; wall-clock rates would
+//! measure the other jobs), so 2 threads show the cost of parallelism, not the speed-up.
+//!
 //! A second baseline replays the very rays the tracer casts (recorded from the same photons)
 //! through the raw query: `rays/photon` and `efficiency` (the replay's time over the tracing
 //! time for the same photons) say how close tracing is to pure ray casting.
@@ -19,6 +22,31 @@ use photon_trace::{Aiming, Emitter, trace_batch, trace_photon_observed};
 use rayon::prelude::*;
 use scene::{Ray, Scene};
 
+/// CPU time of this process so far (all threads; utime + stime of /proc/self/stat, in the
+/// usual 100 Hz clock ticks). The machine is shared, so the rates are per CPU-second.
+fn cpu_seconds() -> f64 {
+    let stat = std::fs::read_to_string("/proc/self/stat").unwrap_or_default();
+    let fields: Vec<&str> = stat
+        .rsplit_once(')')
+        .map(|(_, rest)| rest.split_whitespace().collect())
+        .unwrap_or_default();
+    // After the command name: state is field 3, utime 14 and stime 15 (1-based, whole line).
+    let tick = |i: usize| {
+        fields
+            .get(i - 3)
+            .and_then(|v| v.parse::<f64>().ok())
+            .unwrap_or(0.0)
+    };
+    (tick(14) + tick(15)) / 100.0
+}
+
+/// Wall and CPU seconds of `f`.
+fn timed<T>(f: impl FnOnce() -> T) -> (T, f64, f64) {
+    let (c0, t0) = (cpu_seconds(), Instant::now());
+    let v = f();
+    (v, t0.elapsed().as_secs_f64(), cpu_seconds() - c0)
+}
+
 fn random_ray(lo: Vec3, hi: Vec3, k: u64) -> Ray {
     let mut r = PhotonRng::new(0xbe7c, k);
     let o = lo + (hi - lo) * Vec3::new(r.next_f32(), r.next_f32(), r.next_f32());
@@ -33,33 +61,32 @@ fn random_ray(lo: Vec3, hi: Vec3, k: u64) -> Ray {
 fn ray_rate(scene: &Scene, n: u64, full: bool) -> f64 {
     let (lo, hi) = scene.bounds();
     let task = 4096;
-    let t = Instant::now();
-    let hits: u64 = (0..n.div_ceil(task))
-        .into_par_iter()
-        .map(|c| {
-            (c * task..((c + 1) * task).min(n))
-                .map(|k| {
-                    let ray = random_ray(lo, hi, k);
-                    if full {
-                        scene.intersect(&ray).is_some() as u64
-                    } else {
-                        scene.intersect_raw(&ray).is_some() as u64
-                    }
-                })
-                .sum::<u64>()
-        })
-        .sum();
+    let (hits, _, cpu) = timed(|| {
+        (0..n.div_ceil(task))
+            .into_par_iter()
+            .map(|c| {
+                (c * task..((c + 1) * task).min(n))
+                    .map(|k| {
+                        let ray = random_ray(lo, hi, k);
+                        if full {
+                            scene.intersect(&ray).is_some() as u64
+                        } else {
+                            scene.intersect_raw(&ray).is_some() as u64
+                        }
+                    })
+                    .sum::<u64>()
+            })
+            .sum::<u64>()
+    });
     std::hint::black_box(hits);
-    n as f64 / t.elapsed().as_secs_f64()
+    n as f64 / cpu
 }
 
 fn photon_rate(scene: &Scene, n: u64, aiming: Aiming) -> (f64, u64) {
     let emitter = Emitter::new(scene, n, aiming);
-    let t = Instant::now();
-    let (caustics, counts) = trace_batch(scene, &emitter, 1, 0..n);
-    let rate = n as f64 / t.elapsed().as_secs_f64();
+    let ((caustics, counts), _, cpu) = timed(|| trace_batch(scene, &emitter, 1, 0..n));
     std::hint::black_box(caustics);
-    (rate, counts.stored)
+    (n as f64 / cpu, counts.stored)
 }
 
 /// The rays the tracer casts for photons 0..n (seed 1, as in `photon_rate`).
@@ -77,19 +104,23 @@ fn record_rays(scene: &Scene, n: u64, aiming: Aiming) -> Vec<Ray> {
     rays
 }
 
-/// Raw closest-hit rays per second over recorded rays.
+/// Raw closest-hit rays per CPU-second over recorded rays (replayed 3 times: they are few).
 fn replay_rate(scene: &Scene, rays: &[Ray]) -> f64 {
-    let t = Instant::now();
-    let hits: u64 = rays
-        .par_chunks(4096)
-        .map(|c| {
-            c.iter()
-                .map(|r| scene.intersect_raw(r).is_some() as u64)
-                .sum::<u64>()
-        })
-        .sum();
+    let (hits, _, cpu) = timed(|| {
+        (0..3)
+            .map(|_| {
+                rays.par_chunks(4096)
+                    .map(|c| {
+                        c.iter()
+                            .map(|r| scene.intersect_raw(r).is_some() as u64)
+                            .sum::<u64>()
+                    })
+                    .sum::<u64>()
+            })
+            .sum::<u64>()
+    });
     std::hint::black_box(hits);
-    rays.len() as f64 / t.elapsed().as_secs_f64()
+    3.0 * rays.len() as f64 / cpu
 }
 
 fn main() {
