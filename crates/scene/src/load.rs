@@ -46,6 +46,19 @@ pub fn load(path: &Path) -> Result<Scene, SceneError> {
             return Err(err(format!("required extension {ext} is not supported")));
         }
     }
+    // gltf-json's validator indexes the POSITION accessor without a bounds check (a panic on a
+    // bad index), so primitives' accessor indices are checked first.
+    for (m, mesh) in root.meshes.iter().enumerate() {
+        for (p, prim) in mesh.primitives.iter().enumerate() {
+            let used = prim.attributes.values().chain(prim.indices.as_ref());
+            if let Some(bad) = used.map(|i| i.value()).find(|&i| i >= root.accessors.len()) {
+                return Err(err(format!(
+                    "invalid glTF: meshes[{m}].primitives[{p}] uses accessor {bad} of {}",
+                    root.accessors.len()
+                )));
+            }
+        }
+    }
     // gltf's own validation, except its list of required extensions (which lacks
     // KHR_materials_volume: ours is checked above) and the POSITION bounds the specification
     // asks for (the BVH computes its own).
@@ -504,7 +517,14 @@ fn read_light(
                 cos_outer: outer.cos(),
             }
         }
-        _ => return Err("directional lights ignored (only point and spot lights)".into()),
+        (gltf::json::validation::Checked::Valid(k::Type::Directional), _) => {
+            return Err("directional lights ignored (only point and spot lights)".into());
+        }
+        _ => {
+            return Err(format!(
+                "light {name} ignored: unknown type or spot without its cone"
+            ));
+        }
     };
     if !position.is_finite() {
         return Err(format!("light {name} ignored: bad transform"));

@@ -444,3 +444,85 @@ fn textures_warn_once_each() {
         .count();
     assert_eq!(n, 1, "{:?}", s.warnings());
 }
+
+/// Corrupted variants of the Blender-shaped file load or fail with an error, never panic.
+#[test]
+fn corrupted_files_never_panic() {
+    let dir = tempfile::tempdir().unwrap();
+    let base = blender_like();
+    let mut state = 12345u64;
+    let mut next = |n: usize| {
+        state = state
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
+        ((state >> 33) as usize) % n.max(1)
+    };
+    let bad_values = [
+        json!(-1),
+        json!(0),
+        json!(1),
+        json!(7),
+        json!(1e30),
+        json!("x"),
+        json!(null),
+        json!(5125),
+        json!(65535),
+        json!("MAT4"),
+        json!("VEC2"),
+        json!("SCALAR"),
+        json!("spot"),
+        json!("directional"),
+        json!([1, 2]),
+        json!({}),
+    ];
+    for case in 0..1000 {
+        let mut d = Doc {
+            json: base.json.clone(),
+            bin: base.bin.clone(),
+        };
+        // Replace a random number somewhere in the document.
+        let mut paths = Vec::new();
+        fn collect(v: &serde_json::Value, path: Vec<String>, out: &mut Vec<Vec<String>>) {
+            match v {
+                serde_json::Value::Object(m) => m.iter().for_each(|(k, x)| {
+                    let mut p = path.clone();
+                    p.push(k.clone());
+                    collect(x, p, out)
+                }),
+                serde_json::Value::Array(a) => a.iter().enumerate().for_each(|(i, x)| {
+                    let mut p = path.clone();
+                    p.push(i.to_string());
+                    collect(x, p, out)
+                }),
+                serde_json::Value::Number(_) | serde_json::Value::String(_) => out.push(path),
+                _ => {}
+            }
+        }
+        collect(&d.json, vec![], &mut paths);
+        for _ in 0..1 + next(3) {
+            let p = &paths[next(paths.len())];
+            let mut v = &mut d.json;
+            for k in p {
+                v = match v {
+                    serde_json::Value::Array(a) => &mut a[k.parse::<usize>().unwrap()],
+                    other => &mut other[k.as_str()],
+                };
+            }
+            *v = bad_values[next(bad_values.len())].clone();
+        }
+        if next(4) == 0 {
+            let n = d.bin.len();
+            d.bin.truncate(next(n));
+        }
+        let p = d.write_gltf(dir.path(), &format!("case{case}"));
+        let r = std::panic::catch_unwind(|| Scene::load(&p).map(|s| s.triangle_count()));
+        assert!(
+            r.is_ok(),
+            "case {case} panicked: {}",
+            std::fs::read_to_string(&p).unwrap()
+        );
+        if let Ok(Err(e)) = r {
+            assert!(!e.to_string().contains('\n'));
+        }
+    }
+}
