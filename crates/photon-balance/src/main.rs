@@ -198,11 +198,7 @@ fn main() -> Result<()> {
         photons.len(),
         headers.len(),
         header.photons_emitted,
-        if args.unbalanced {
-            "arrival-order tree"
-        } else {
-            "balanced"
-        },
+        layout_name(layout),
         t_read,
         if args.unbalanced { "build" } else { "balance" },
         t_balance,
@@ -218,7 +214,11 @@ fn main() -> Result<()> {
             "photons": photons.len(),
             "photons_emitted": header.photons_emitted,
             "inputs": headers.len(),
-            "layout": layout_name(layout),
+            "layout": match layout {
+                Layout::Unbalanced => "unbalanced",
+                Layout::Balanced => "heap",
+                _ => "bucketed",
+            },
             "seconds": total,
             "read_seconds": t_read,
             "balance_seconds": t_balance,

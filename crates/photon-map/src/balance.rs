@@ -25,20 +25,19 @@ pub fn left_subtree_size(m: usize) -> usize {
 }
 
 /// In-order index (0-based) of heap node `i` (1-based) in a left-balanced tree of `n` nodes.
+///
+/// Closed form: in the perfect tree of the same height H, node i = 2^d + k (depth d) has
+/// in-order index p = (2k + 1) 2^(H-d) - 1, and the last level's slot t sits at 2t. The
+/// complete tree lacks the last-level slots t >= m (m = nodes on the last level), so subtract
+/// how many of those precede p: max(0, ceil(p / 2) - m).
 pub fn heap_to_inorder(i: usize, n: usize) -> usize {
     debug_assert!(i >= 1 && i <= n);
-    let depth = usize::BITS - 1 - i.leading_zeros();
-    let (mut lo, mut m) = (0usize, n);
-    for level in (0..depth).rev() {
-        let l = left_subtree_size(m);
-        if (i >> level) & 1 == 0 {
-            m = l;
-        } else {
-            lo += l + 1;
-            m -= l + 1;
-        }
-    }
-    lo + left_subtree_size(m)
+    let h = usize::BITS - 1 - n.leading_zeros();
+    let d = usize::BITS - 1 - i.leading_zeros();
+    let k = i - (1usize << d);
+    let p = ((2 * k + 1) << (h - d)) - 1;
+    let m = n + 1 - (1usize << h);
+    p - ((p + 1) / 2).saturating_sub(m)
 }
 
 /// Segments smaller than this are balanced on the current thread.
