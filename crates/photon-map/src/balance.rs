@@ -37,7 +37,7 @@ pub fn heap_to_inorder(i: usize, n: usize) -> usize {
     let k = i - (1usize << d);
     let p = ((2 * k + 1) << (h - d)) - 1;
     let m = n + 1 - (1usize << h);
-    p - ((p + 1) / 2).saturating_sub(m)
+    p - p.div_ceil(2).saturating_sub(m)
 }
 
 /// Segments smaller than this are balanced on the current thread.
