@@ -154,6 +154,7 @@ pub fn run<W: Write>(
             0.0
         },
         threads: rayon::current_num_threads(),
+        peak_rss_bytes: crate::stats::peak_rss_bytes(),
         lights: emitter
             .lights
             .iter()

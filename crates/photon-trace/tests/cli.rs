@@ -262,3 +262,34 @@ fn base64(data: &[u8]) -> String {
     }
     s
 }
+
+/// Streaming: the peak memory of a run does not grow with the number of photons (20x more
+/// photons, a few MB of batches, the same peak within 4 MB).
+#[test]
+fn peak_memory_does_not_grow_with_the_photon_count() {
+    let dir = tempfile::tempdir().unwrap();
+    let peak = |photons: &str| {
+        let stats = dir.path().join(format!("{photons}.json"));
+        let out = bin()
+            .arg(scene("ring"))
+            .args(["--photons", photons, "--emission", "cones", "-o"])
+            .arg(dir.path().join(format!("{photons}.pms")))
+            .arg("--stats")
+            .arg(&stats)
+            .stderr(Stdio::piped())
+            .output()
+            .unwrap();
+        assert!(out.status.success());
+        let json: serde_json::Value =
+            serde_json::from_slice(&std::fs::read(&stats).unwrap()).unwrap();
+        json["peak_rss_bytes"].as_u64()
+    };
+    let (Some(small), Some(large)) = (peak("100000"), peak("2000000")) else {
+        eprintln!("no VmHWM on this system: peak memory not checked");
+        return;
+    };
+    assert!(
+        large < small + (4 << 20),
+        "peak RSS grew from {small} to {large} bytes"
+    );
+}
