@@ -151,7 +151,14 @@ pub fn load(path: &Path) -> Result<Scene, SceneError> {
             }
         }
         if let Some(light) = node.light() {
-            match read_light(root, &light, world, node_name.clone(), lights.len()) {
+            match read_light(
+                root,
+                &light,
+                world,
+                node_name.clone(),
+                lights.len(),
+                &mut warnings,
+            ) {
                 Ok(l) => lights.push(l),
                 Err(w) => warnings.push(w),
             }
@@ -486,6 +493,7 @@ fn read_light(
     world: Mat4,
     node_name: Option<String>,
     index: usize,
+    warnings: &mut Warnings,
 ) -> Result<Light, String> {
     use gltf::json::extensions::scene::khr_lights_punctual as k;
     let name = node_name
@@ -502,6 +510,10 @@ fn read_light(
         return Err(format!("light {name} ignored: bad intensity or colour"));
     }
     let position = world.transform_point3(Vec3::ZERO);
+    if light.range().is_some() {
+        warnings
+            .push("light range ignored (point lights fall off as 1/r^2 without a cut-off)".into());
+    }
     let kind = match (json.type_, json.spot.as_ref()) {
         (gltf::json::validation::Checked::Valid(k::Type::Point), _) => LightKind::Point,
         (gltf::json::validation::Checked::Valid(k::Type::Spot), Some(s)) => {

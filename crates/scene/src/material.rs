@@ -118,6 +118,11 @@ pub fn map_material(d: &MaterialDesc) -> Result<(Material, Vec<String>), String>
             warnings,
         ));
     }
+    if let Some(t) = d.transmission.filter(|&t| t > 0.0) {
+        warnings.push(format!(
+            "transmission {t} below 0.5 ignored: the surface is opaque"
+        ));
+    }
     if metallic >= 0.5 && roughness < SMOOTH_ROUGHNESS {
         return Ok((Material::Mirror { reflectance: base }, warnings));
     }
@@ -222,12 +227,14 @@ mod tests {
         let expect = Vec3::new(2f32.ln() / 2.0, 4f32.ln() / 2.0, 0.0);
         assert!((absorption - expect).length() < 1e-6);
         // Below one half it is not a dielectric.
-        let m = map(MaterialDesc {
+        let d = MaterialDesc {
             transmission: Some(0.4),
             roughness: Some(0.0),
             ..Default::default()
-        });
+        };
+        let (m, w) = map_material(&d).unwrap();
         assert!(matches!(m, Material::Mirror { .. }));
+        assert_eq!(w.len(), 1, "partial transmission is reported");
         // Glossy non-metal: sigma = roughness^4.
         let m = map(MaterialDesc {
             metallic: Some(0.0),
