@@ -86,10 +86,10 @@ fn real_main() -> Result<()> {
     };
     let stats = match &args.output {
         Some(path) => write_atomically(path, |w| -> Result<_> {
-            let (w, stats) = run(&scene, &name, hash, &opts, w, &mut tick)
-                .with_context(|| format!("writing {}", path.display()))?;
+            let (w, stats) = run(&scene, &name, hash, &opts, w, &mut tick)?;
             Ok((stats, w))
-        })?,
+        })
+        .with_context(|| format!("writing {}", path.display()))?,
         None => {
             // Block-buffered: stdout's own buffer flushes at every newline byte.
             let out = std::io::BufWriter::with_capacity(1 << 20, std::io::stdout().lock());

@@ -167,6 +167,21 @@ fn bad_input_is_one_clear_line() {
 
     let out = bin()
         .arg(scene("ring"))
+        .arg("-o")
+        .arg(dir.path().join("missing/out.pms"))
+        .stderr(Stdio::piped())
+        .output()
+        .unwrap();
+    assert!(!out.status.success());
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        stderr.contains("out.pms") && !stderr.contains("panicked"),
+        "{stderr}"
+    );
+    assert_eq!(stderr.trim().lines().count(), 1, "stderr: {stderr}");
+
+    let out = bin()
+        .arg(scene("ring"))
         .args(["--shard", "3/3"])
         .stdout(Stdio::piped())
         .output()
