@@ -96,8 +96,18 @@ fn layout_name(layout: Layout) -> &'static str {
     }
 }
 
-fn main() -> Result<()> {
-    let args = Args::parse();
+fn main() -> std::process::ExitCode {
+    match run(Args::parse()) {
+        Ok(()) => std::process::ExitCode::SUCCESS,
+        Err(e) => {
+            // One line: the whole context chain, no backtrace.
+            eprintln!("photon-balance: error: {e:#}");
+            std::process::ExitCode::FAILURE
+        }
+    }
+}
+
+fn run(args: Args) -> Result<()> {
     if args.output.is_none() && io::stdout().is_terminal() {
         bail!(
             "refusing to write a binary photon map to a terminal: use -o FILE or redirect stdout"

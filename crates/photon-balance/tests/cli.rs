@@ -183,6 +183,7 @@ fn bad_input_is_one_clear_error_and_no_output() {
         "{err}"
     );
     assert!(!err.contains("panicked"), "{err}");
+    assert_eq!(err.lines().count(), 1, "{err}");
     assert!(!dir.path().join("m.pm").exists());
 
     let out = run(&["-o", "m.pm"], b"not a photon stream at all", dir.path());
@@ -208,4 +209,32 @@ fn a_balanced_map_can_be_rebalanced_and_duplicate_shards_warn() {
     let map = PhotonMap::open(&dir.path().join("m2.pm")).unwrap();
     assert_eq!(map.len(), 1000);
     assert_eq!(map.header().photons_emitted, 1200);
+}
+
+/// Runs the binary with stdout on a pseudo-terminal, through util-linux `script`.
+#[test]
+fn refuses_to_write_binary_to_a_terminal() {
+    let dir = tempfile::tempdir().unwrap();
+    std::fs::write(dir.path().join("a.pms"), stream(10, 1, 1, (0, 1), 10)).unwrap();
+    let cmd = format!("{} a.pms", env!("CARGO_BIN_EXE_photon-balance"));
+    let out = match Command::new("script")
+        .args(["-qec", &cmd, "/dev/null"])
+        .current_dir(dir.path())
+        .stdin(Stdio::null())
+        .output()
+    {
+        Ok(o) => o,
+        // Without util-linux's `script` there is no pseudo-terminal to test with.
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => {
+            eprintln!("skipped: `script` not installed");
+            return;
+        }
+        Err(e) => panic!("{e}"),
+    };
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert!(!out.status.success(), "{text}");
+    assert!(
+        text.contains("refusing to write a binary photon map to a terminal"),
+        "{text}"
+    );
 }
