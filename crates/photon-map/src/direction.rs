@@ -97,6 +97,7 @@ mod tests {
             check(Vec3::new(-r, 0.0, z)); // phi = pi
             check(Vec3::new(-r, -1e-7, z).normalize()); // phi just above -pi
         }
+        eprintln!("worst angular error: {worst} degrees");
         assert!(worst <= 0.8, "worst angular error {worst} degrees");
         // Also not trivially small: the cells really are about 0.7 x 1.4 degrees.
         assert!(worst > 0.5, "worst angular error {worst} degrees");
