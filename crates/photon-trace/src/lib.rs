@@ -4,6 +4,13 @@
 //! roulette, total internal reflection, Beer's law, nested dielectrics) and stored where they
 //! first land on a non-specular surface after at least one specular bounce (paths L S+ D).
 //!
+//! - [`emission`]: bounding cones of the specular objects seen from a light, sampled over their
+//!   union without double counting; [`projection`]: the projection map mixed in with them;
+//!   [`emitter`]: photons split between lights by power, and the power normalisation (a stored
+//!   photon carries the power it would have if the run had emitted one photon in total).
+//! - [`trace`]: one photon's path; [`mod@run`]: batches in parallel, streamed out in order.
+//! - [`rng`]: counter-based random numbers; [`shard`]: `--shard i/n` blocks of the sequence.
+//!
 //! The run is deterministic: photon `k`'s random numbers depend only on `(seed, k)`
 //! ([`rng::PhotonRng`]), so the output is the same for any thread count, and shards
 //! (`--shard i/n`, [`shard::Shard`]) are contiguous blocks of the one photon sequence.
