@@ -18,7 +18,7 @@ use std::time::Instant;
 
 use glam::Vec3;
 use photon_trace::rng::PhotonRng;
-use photon_trace::{Aiming, Emitter, trace_batch, trace_photon_observed};
+use photon_trace::{Aiming, Emitter, Shard, trace_batch, trace_photon_observed};
 use rayon::prelude::*;
 use scene::{Ray, Scene};
 
@@ -84,7 +84,8 @@ fn ray_rate(scene: &Scene, n: u64, full: bool) -> f64 {
 
 fn photon_rate(scene: &Scene, n: u64, aiming: Aiming) -> (f64, u64) {
     let emitter = Emitter::new(scene, n, aiming);
-    let ((caustics, counts), _, cpu) = timed(|| trace_batch(scene, &emitter, 1, 0..n));
+    let ((caustics, counts), _, cpu) =
+        timed(|| trace_batch(scene, &emitter, 1, Shard::WHOLE, 0..n));
     std::hint::black_box(caustics);
     (n as f64 / cpu, counts.stored)
 }

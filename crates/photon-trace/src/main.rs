@@ -74,10 +74,7 @@ fn real_main() -> Result<()> {
         );
     }
     let name = args.scene.display().to_string();
-    let shard_photons = {
-        let r = args.shard.range(args.photons);
-        r.end - r.start
-    };
+    let shard_photons = args.shard.len(args.photons);
     let bar = progress_bar(shard_photons);
     let mut tick = |done: u64| {
         if let Some(b) = &bar {

@@ -32,16 +32,19 @@ pub struct Options {
     pub aiming: Aiming,
 }
 
-/// Traces photons `range` (global numbers) and appends the caustic photons in order.
+/// Traces the shard's photons `local` (its j-th photon is the run's `shard.global(j)`) and
+/// appends the caustic photons in order.
 pub fn trace_range(
     scene: &Scene,
     emitter: &Emitter,
     seed: u64,
-    range: Range<u64>,
+    shard: Shard,
+    local: Range<u64>,
     out: &mut Vec<Caustic>,
 ) -> Counts {
     let mut counts = Counts::default();
-    for k in range {
+    for j in local {
+        let k = shard.global(j);
         counts.emitted += 1;
         let mut rng = PhotonRng::new(seed, k);
         let Some(e) = emitter.emit(scene, k, &mut rng) else {
@@ -62,11 +65,13 @@ pub fn trace_range(
     counts
 }
 
-/// Traces `range` in parallel tasks, results in photon order (independent of the thread count).
+/// Traces the shard's photons `range` (as in [`trace_range`]) in parallel tasks, results in
+/// photon order (independent of the thread count).
 pub fn trace_batch(
     scene: &Scene,
     emitter: &Emitter,
     seed: u64,
+    shard: Shard,
     range: Range<u64>,
 ) -> (Vec<Caustic>, Counts) {
     let tasks = (range.end - range.start).div_ceil(TASK);
@@ -76,7 +81,7 @@ pub fn trace_batch(
             let start = range.start + t * TASK;
             let end = (start + TASK).min(range.end);
             let mut out = Vec::new();
-            let counts = trace_range(scene, emitter, seed, start..end, &mut out);
+            let counts = trace_range(scene, emitter, seed, shard, start..end, &mut out);
             (out, counts)
         })
         .collect();
@@ -101,7 +106,7 @@ pub fn run<W: Write>(
 ) -> Result<(W, RunStats), MapError> {
     let start = Instant::now();
     let emitter = Emitter::new(scene, opts.photons, opts.aiming);
-    let range = opts.shard.range(opts.photons);
+    let range = 0..opts.shard.len(opts.photons);
     let info = StreamInfo {
         scene_hash,
         seed: opts.seed,
@@ -118,7 +123,7 @@ pub fn run<W: Write>(
         let mut records: Vec<Photon> = Vec::new();
         while at < range.end {
             let end = (at + BATCH).min(range.end);
-            let (caustics, c) = trace_batch(scene, &emitter, opts.seed, at..end);
+            let (caustics, c) = trace_batch(scene, &emitter, opts.seed, opts.shard, at..end);
             // Quantising (RGBE, direction angles) is done in parallel too.
             caustics
                 .par_iter()

@@ -1,8 +1,10 @@
 //! Shards and the split of the photon sequence. The run's photons are numbered 0..P; the lights
-//! take contiguous ranges in proportion to their power, and shard `i` of `n` traces the i-th
-//! contiguous block. Every photon's random numbers and power depend only on its global number
-//! (and on P and the light's count, which all shards share), so the shards' outputs, concatenated
-//! in order, are byte for byte the records of the single run.
+//! take contiguous ranges in proportion to their power, and shard `i` of `n` traces the photons
+//! numbered i, i + n, i + 2n, ... Every photon's random numbers and power depend only on its
+//! global number (and on P and the light's count, which all shards share), so the shards
+//! together hold exactly the photons of the single run. Interleaving (rather than contiguous
+//! blocks) makes every shard a fair sample of all the lights: any subset of the shards, merged,
+//! is itself a correctly normalised (smaller) map.
 
 use std::fmt;
 use std::ops::Range;
@@ -19,10 +21,19 @@ impl Shard {
     /// The whole run.
     pub const WHOLE: Shard = Shard { index: 0, count: 1 };
 
-    /// The photon numbers of this shard out of `total`: block `[i P / N, (i+1) P / N)`.
-    pub fn range(&self, total: u64) -> Range<u64> {
-        let at = |i: u32| ((total as u128 * i as u128) / self.count as u128) as u64;
-        at(self.index)..at(self.index + 1)
+    /// How many of `total` photons this shard traces.
+    pub fn len(&self, total: u64) -> u64 {
+        let (i, n) = (self.index as u64, self.count as u64);
+        if total <= i {
+            0
+        } else {
+            (total - i).div_ceil(n)
+        }
+    }
+
+    /// The global number of this shard's `j`-th photon.
+    pub fn global(&self, j: u64) -> u64 {
+        self.index as u64 + j * self.count as u64
     }
 }
 
@@ -89,15 +100,20 @@ mod tests {
 
     #[test]
     fn shards_partition_the_sequence() {
-        for total in [0u64, 1, 2, 7, 1000, 1_000_003] {
+        for total in [0u64, 1, 2, 7, 1000, 10_007] {
             for count in 1..6 {
-                let mut next = 0;
+                let mut seen = vec![0u8; total as usize];
                 for index in 0..count {
-                    let r = Shard { index, count }.range(total);
-                    assert_eq!(r.start, next);
-                    next = r.end;
+                    let s = Shard { index, count };
+                    for j in 0..s.len(total) {
+                        seen[s.global(j) as usize] += 1;
+                    }
+                    assert!(s.len(total) == 0 || s.global(s.len(total) - 1) < total);
                 }
-                assert_eq!(next, total);
+                assert!(
+                    seen.iter().all(|&c| c == 1),
+                    "{total} photons, {count} shards"
+                );
             }
         }
     }

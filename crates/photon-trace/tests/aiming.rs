@@ -5,7 +5,7 @@
 use std::path::PathBuf;
 
 use glam::DVec3;
-use photon_trace::{Aiming, Emitter, trace_batch};
+use photon_trace::{Aiming, Emitter, Shard, trace_batch};
 use scene::Scene;
 
 fn load(name: &str) -> Scene {
@@ -16,7 +16,7 @@ fn load(name: &str) -> Scene {
 /// Caustic power stored (per channel: mean over emitted photons) and its standard error.
 fn caustic_power(scene: &Scene, photons: u64, seed: u64, aiming: Aiming) -> (DVec3, DVec3) {
     let emitter = Emitter::new(scene, photons, aiming);
-    let (caustics, counts) = trace_batch(scene, &emitter, seed, 0..photons);
+    let (caustics, counts) = trace_batch(scene, &emitter, seed, Shard::WHOLE, 0..photons);
     assert_eq!(counts.emitted, photons);
     let n = photons as f64;
     let (mut s, mut s2) = (DVec3::ZERO, DVec3::ZERO);

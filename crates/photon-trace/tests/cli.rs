@@ -51,28 +51,55 @@ fn same_seed_gives_identical_bytes_with_one_and_two_threads() {
     }
 }
 
+/// A photon record as bytes, for comparing sets of photons.
+fn record(p: &photon_map::Photon) -> [u8; 20] {
+    let mut b = [0u8; 20];
+    for (i, v) in p.position.iter().enumerate() {
+        b[4 * i..4 * i + 4].copy_from_slice(&v.to_le_bytes());
+    }
+    b[12..16].copy_from_slice(&p.energy);
+    b[16] = p.theta;
+    b[17] = p.phi;
+    b[18..20].copy_from_slice(&p.flags.to_le_bytes());
+    b
+}
+
+/// Total stored power per emitted photon (the caustic power the map stands for).
+fn normalised_power(photons: &[photon_map::Photon], emitted: u64) -> f64 {
+    photons.iter().map(|p| p.power().x as f64).sum::<f64>() / emitted as f64
+}
+
 #[test]
-fn shards_concatenate_to_the_single_run() {
+fn shards_hold_exactly_the_single_runs_photons() {
     let s = scene("sphere");
     let (whole_header, whole) =
         read_stream(&trace(&s, &["--photons", "100000"], 2)[..], "whole").unwrap();
     let mut parts = Vec::new();
     let mut emitted = 0;
+    let whole_power = normalised_power(&whole, whole_header.photons_emitted);
     for i in 0..3 {
         let shard = format!("{i}/3");
         let bytes = trace(&s, &["--photons", "100000", "--shard", &shard], 2);
         let (h, p) = read_stream(&bytes[..], &shard).unwrap();
         assert_eq!(h.shard, (i, 3));
         emitted += h.photons_emitted;
+        // Interleaved shards: each one alone is a fair, correctly normalised sample (a few
+        // per cent of Monte Carlo noise at 33k photons).
+        let power = normalised_power(&p, h.photons_emitted);
+        assert!(
+            (power / whole_power - 1.0).abs() < 0.03,
+            "shard {shard}: {power} vs {whole_power}"
+        );
         parts.extend(p);
     }
     assert_eq!(emitted, whole_header.photons_emitted);
-    // Same records, same order (so also the same set), same normalisation.
+    // Same photons, as a set.
     assert_eq!(parts.len(), whole.len());
-    assert!(
-        parts == whole,
-        "the shards' photons differ from the single run's"
-    );
+    let mut a: Vec<[u8; 20]> = parts.iter().map(record).collect();
+    let mut b: Vec<[u8; 20]> = whole.iter().map(record).collect();
+    a.sort_unstable();
+    b.sort_unstable();
+    assert!(a == b, "the shards' photons differ from the single run's");
 }
 
 #[test]

@@ -7,7 +7,7 @@ use std::path::PathBuf;
 
 use glam::DVec3;
 use photon_map::Photon;
-use photon_trace::{Aiming, Emitter, trace_batch};
+use photon_trace::{Aiming, Emitter, Shard, trace_batch};
 use scene::Scene;
 
 fn scene_path(name: &str) -> PathBuf {
@@ -108,7 +108,7 @@ fn floor_caustic_power_matches_the_closed_form() {
 fn closed_form_check(scene: &Scene, aiming: Aiming) {
     let photons = 400_000u64;
     let emitter = Emitter::new(scene, photons, aiming);
-    let (caustics, counts) = trace_batch(scene, &emitter, 17, 0..photons);
+    let (caustics, counts) = trace_batch(scene, &emitter, 17, Shard::WHOLE, 0..photons);
     assert_eq!(counts.emitted, photons);
     assert_eq!(counts.stored as usize, caustics.len());
     assert!(
@@ -160,7 +160,7 @@ fn stored_directions_point_at_the_image_source() {
     let scene = mirror_scene();
     let photons = 50_000u64;
     let emitter = Emitter::new(&scene, photons, Aiming::Projected);
-    let (caustics, _) = trace_batch(&scene, &emitter, 3, 0..photons);
+    let (caustics, _) = trace_batch(&scene, &emitter, 3, Shard::WHOLE, 0..photons);
     assert!(!caustics.is_empty());
     // The 20-byte record's direction quantisation: at most 0.8 degrees (photon-map's bound).
     let bound = 0.8f64.to_radians() + 1e-4;
