@@ -356,6 +356,7 @@ pub fn render_loaded(
         }
         let mut vs = ViewStats::new(&label, camera.width, camera.height, &view.counters);
         vs.seconds_render = seconds_render;
+        vs.seconds_load = loaded.seconds_load_scene + loaded.seconds_load_map;
         vs.pixels_refined = view.pixels_refined;
         vs.output = exr_path.display().to_string();
         log(&vs.line());
@@ -378,7 +379,7 @@ fn progress_bar() -> indicatif::ProgressBar {
     // Drawn on stderr only when it is a terminal (indicatif hides it otherwise).
     let pb = indicatif::ProgressBar::new(0);
     pb.set_style(
-        indicatif::ProgressStyle::with_template("{bar:40} {pos}/{len} rows {elapsed}")
+        indicatif::ProgressStyle::with_template("{bar:40} {pos}/{len} tiles {elapsed}")
             .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
     );
     pb

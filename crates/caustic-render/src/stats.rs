@@ -70,6 +70,8 @@ pub struct ViewStats {
     pub output: String,
     pub samples: u64,
     pub pixels_refined: u64,
+    /// Scene (with its BVH) and map loading, shared by every view of the run.
+    pub seconds_load: f64,
     pub seconds_render: f64,
     pub rays_traced: u64,
     pub eye_rays: u64,
@@ -107,12 +109,13 @@ impl ViewStats {
     /// One line for stderr.
     pub fn line(&self) -> String {
         format!(
-            "view {} {}x{}: render {:.2} s, {} samples ({} pixels refined), {} rays \
+            "view {} {}x{}: load {:.3} s (shared), render {:.2} s, {} samples ({} pixels refined), {} rays \
              ({} eye, {} specular, {} shadow), {} photon lookups ({} skipped), \
              mean {:.1} photons found, mean radius {:.4}, {} non-finite samples -> {}",
             self.camera,
             self.width,
             self.height,
+            self.seconds_load,
             self.seconds_render,
             self.samples,
             self.pixels_refined,

@@ -1,4 +1,4 @@
-//! Rendering one view: a pass of `spp` stratified jittered samples per pixel over rows in
+//! Rendering one view: a pass of `spp` stratified jittered samples per pixel over tiles in
 //! parallel, then, in adaptive mode, extra samples in the pixels that differ from a neighbour.
 //! Every pixel's samples come from its own generator stream, so the image does not depend on
 //! the thread count or the scheduling.
@@ -12,6 +12,9 @@ use crate::film::{Layers, PixelSum};
 use crate::sampling::{Rng, stratified};
 use crate::stats::Counters;
 use crate::whitted::{ThreadState, Whitted};
+
+/// Tile side in pixels.
+const TILE: u32 = 16;
 
 /// Adaptive sampling: refine pixels whose beauty contrast to a neighbour exceeds `threshold`
 /// with `extra_spp` more samples.
@@ -44,45 +47,61 @@ pub fn render_view(
     progress: &indicatif::ProgressBar,
 ) -> ViewResult {
     let (w, h) = (camera.width, camera.height);
+    // Square tiles: successive photon searches revisit the same part of the map (measured: no
+    // faster than rows on the ring scene, kept for its smaller working set per task).
+    let (tw, th) = (TILE, TILE);
+    let tiles_x = w.div_ceil(tw);
+    let tiles = tiles_x * h.div_ceil(th);
     let pass = |pass_id: u64, spp: usize, mask: Option<&[bool]>| -> (Vec<PixelSum>, Counters) {
-        let rows: Vec<(Vec<PixelSum>, Counters)> = (0..h)
+        let done: Vec<(u32, Vec<PixelSum>, Counters)> = (0..tiles)
             .into_par_iter()
             .map_init(
                 || (ThreadState::new(nearest), Vec::new()),
-                |(st, offsets), y| {
+                |(st, offsets), tile| {
                     st.counters = Counters::default();
-                    let mut row = vec![PixelSum::default(); w as usize];
-                    for x in 0..w {
-                        let i = y as usize * w as usize + x as usize;
-                        if mask.is_some_and(|m| !m[i]) {
-                            continue;
-                        }
-                        let stream = (pass_id << 40) ^ i as u64;
-                        let mut rng = Rng::new(settings.seed, stream);
-                        stratified(spp, &mut rng, offsets);
-                        for &(dx, dy) in offsets.iter() {
-                            let ray = camera.ray(x as f32 + dx, y as f32 + dy);
-                            let s = tracer.radiance(&ray, st);
-                            if !row[x as usize].add(&s) {
-                                st.counters.non_finite_samples += 1;
+                    let (x0, y0) = ((tile % tiles_x) * tw, (tile / tiles_x) * th);
+                    let (x1, y1) = ((x0 + tw).min(w), (y0 + th).min(h));
+                    let mut sums = Vec::with_capacity(((x1 - x0) * (y1 - y0)) as usize);
+                    for y in y0..y1 {
+                        for x in x0..x1 {
+                            let i = y as usize * w as usize + x as usize;
+                            let mut sum = PixelSum::default();
+                            if mask.is_none_or(|m| m[i]) {
+                                let stream = (pass_id << 40) ^ i as u64;
+                                let mut rng = Rng::new(settings.seed, stream);
+                                stratified(spp, &mut rng, offsets);
+                                for &(dx, dy) in offsets.iter() {
+                                    let ray = camera.ray(x as f32 + dx, y as f32 + dy);
+                                    let s = tracer.radiance(&ray, st);
+                                    if !sum.add(&s) {
+                                        st.counters.non_finite_samples += 1;
+                                    }
+                                }
                             }
+                            sums.push(sum);
                         }
                     }
                     progress.inc(1);
-                    (row, st.counters)
+                    (tile, sums, st.counters)
                 },
             )
             .collect();
         let mut counters = Counters::default();
-        let mut sums = Vec::with_capacity(w as usize * h as usize);
-        for (row, c) in rows {
+        let mut image = vec![PixelSum::default(); w as usize * h as usize];
+        for (tile, sums, c) in done {
             counters.add(&c);
-            sums.extend(row);
+            let (x0, y0) = ((tile % tiles_x) * tw, (tile / tiles_x) * th);
+            let x1 = (x0 + tw).min(w);
+            let row = (x1 - x0) as usize;
+            for (k, chunk) in sums.chunks(row).enumerate() {
+                let start = (y0 as usize + k) * w as usize + x0 as usize;
+                image[start..start + row].copy_from_slice(chunk);
+            }
         }
-        (sums, counters)
+        (image, counters)
     };
 
-    progress.set_length(h as u64);
+    progress.set_length(tiles as u64);
     let (mut sums, mut counters) = pass(0, settings.spp, None);
     let mut pixels_refined = 0;
     if let Some(a) = settings.adaptive
