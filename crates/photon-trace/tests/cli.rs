@@ -335,3 +335,26 @@ fn peak_memory_does_not_grow_with_the_photon_count() {
         "peak RSS grew from {small} to {large} bytes"
     );
 }
+
+/// stdout on a terminal: refused with one line, nothing traced (run under `script`, which
+/// gives the command a pseudo-terminal; skipped where util-linux's script is missing).
+#[test]
+fn refuses_to_write_binary_to_a_terminal() {
+    let cmd = format!(
+        "{} {} --photons 10",
+        env!("CARGO_BIN_EXE_photon-trace"),
+        scene("ring").display()
+    );
+    let Ok(out) = Command::new("script")
+        .args(["-qec", &cmd, "/dev/null"])
+        .stdin(Stdio::null())
+        .output()
+    else {
+        eprintln!("no `script` command: terminal refusal not checked");
+        return;
+    };
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert!(!out.status.success(), "{text}");
+    assert!(text.contains("refusing to write"), "{text}");
+    assert!(!text.contains("PHOTMAP"), "binary written to the terminal");
+}
