@@ -71,3 +71,58 @@ pub fn any(bvh: &CwBvh, triangles: &[Packed], scale: f32, ray: &Ray) -> bool {
         triangles[id].tri.intersect(r)
     })
 }
+
+/// What the closest-hit traversal keeps of the triangle it hit: the barycentric weights of
+/// its second and third vertices and its unnormalised counter-clockwise normal.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct Barycentric {
+    pub u: f32,
+    pub v: f32,
+    pub normal: Vec3A,
+}
+
+/// obvhs's own Moeller-Trumbore test (`Triangle::intersect`, the same operations in the same
+/// order, so the same hits), also returning what the hit record needs, so the triangle hit is
+/// not intersected a second time.
+#[inline(always)]
+fn intersect_uv(tri: &Triangle, ray: &BvhRay) -> (f32, Barycentric) {
+    let e1 = tri.v0 - tri.v1;
+    let e2 = tri.v2 - tri.v0;
+    let n = e1.cross(e2);
+    let c = tri.v0 - ray.origin;
+    let r = ray.direction.cross(c);
+    let inv_det = 1.0 / n.dot(ray.direction);
+    let u = r.dot(e2) * inv_det;
+    let v = r.dot(e1) * inv_det;
+    let w = 1.0 - u - v;
+    // All three weights non-negative (no sign bit set), as obvhs tests it.
+    let hit = u.to_bits() | v.to_bits() | w.to_bits();
+    if inv_det != 0.0 && hit & 0x8000_0000 == 0 {
+        let t = n.dot(c) * inv_det;
+        if t >= ray.tmin && t <= ray.tmax {
+            return (t, Barycentric { u, v, normal: -n });
+        }
+    }
+    (f32::INFINITY, Barycentric::default())
+}
+
+/// Closest hit with its barycentrics: (index in `triangles`, t in world units, barycentrics).
+#[inline]
+pub fn closest_uv(
+    bvh: &CwBvh,
+    triangles: &[Packed],
+    scale: f32,
+    ray: &Ray,
+) -> Option<(u32, f32, Barycentric)> {
+    let mut hit = RayHit::none();
+    let mut best = Barycentric::default();
+    let found = bvh.ray_traverse(to_bvh_ray(ray, scale), &mut hit, |r, id| {
+        let (t, b) = intersect_uv(&triangles[id].tri, r);
+        // The traversal keeps a candidate exactly when t < r.tmax.
+        if t < r.tmax {
+            best = b;
+        }
+        t
+    });
+    found.then(|| (hit.primitive_id, hit.t / scale, best))
+}

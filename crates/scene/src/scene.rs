@@ -172,8 +172,8 @@ impl Scene {
     #[inline]
     pub fn intersect(&self, ray: &Ray) -> Option<Hit> {
         let g = &self.geometry;
-        let (id, t) = bvh::closest(&g.bvh, &g.triangles, g.scale, ray)?;
-        Some(self.hit_record(ray, id, t))
+        let (id, t, b) = bvh::closest_uv(&g.bvh, &g.triangles, g.scale, ray)?;
+        Some(self.hit_record(id, t, b))
     }
 
     /// The raw obvhs closest hit, (index in BVH order, t), without the hit record: the
@@ -200,7 +200,7 @@ impl Scene {
         bvh::any(&g.bvh, &g.triangles, g.scale, ray)
     }
 
-    fn hit_record(&self, ray: &Ray, id: u32, t: f32) -> Hit {
+    fn hit_record(&self, id: u32, t: f32, b: bvh::Barycentric) -> Hit {
         let g = &self.geometry;
         let i = id as usize;
         let packed = &g.triangles[i];
@@ -212,27 +212,10 @@ impl Scene {
             Vec3::from(tri.v1) * unscale,
             Vec3::from(tri.v2) * unscale,
         );
-        // Moeller-Trumbore once more for the barycentrics of the one triangle hit.
-        let e1 = v1 - v0;
-        let e2 = v2 - v0;
-        let pv = ray.direction.cross(e2);
-        let inv = 1.0 / e1.dot(pv);
-        let s = ray.origin - v0;
-        let mut u = s.dot(pv) * inv;
-        let mut v = ray.direction.dot(s.cross(e1)) * inv;
-        if !(u.is_finite() && v.is_finite()) {
-            (u, v) = (1.0 / 3.0, 1.0 / 3.0);
-        }
-        u = u.clamp(0.0, 1.0);
-        v = v.clamp(0.0, 1.0);
-        if u + v > 1.0 {
-            let k = 1.0 / (u + v);
-            u *= k;
-            v *= k;
-        }
+        let (u, v) = (b.u, b.v);
         let w = 1.0 - u - v;
-        let position = v0 + e1 * u + e2 * v;
-        let face = e1.cross(e2).normalize_or(Vec3::Y);
+        let position = v0 + (v1 - v0) * u + (v2 - v0) * v;
+        let face = Vec3::from(b.normal).normalize_or(Vec3::Y);
         let ng = if packed.flags & geometry::FLIP != 0 {
             -face
         } else {

@@ -247,12 +247,14 @@ fn closest_and_any_hit_agree_with_brute_force() {
             c + 0.6 * rng.dir(),
         ]);
     }
+    // Vertex colours red, green, blue: the interpolated colour is the barycentric weights.
+    let rgb = [Vec3::X, Vec3::Y, Vec3::Z];
     let descs = tris
         .iter()
         .map(|&positions| TriangleDesc {
             positions,
             normals: None,
-            colors: None,
+            colors: Some(rgb),
             material: 0,
             object: 0,
         })
@@ -274,6 +276,23 @@ fn closest_and_any_hit_agree_with_brute_force() {
             (Some(g), Some(w)) => {
                 hits += 1;
                 assert!((g - w).abs() < 1e-4 * w.max(1.0), "{g} vs {w}");
+                let h = s.intersect(&ray).unwrap();
+                assert!((h.position - ray.at(h.t)).length() < 1e-5, "position");
+                let tri = tris[h.primitive as usize];
+                let (b1, b2) = (h.barycentrics.x, h.barycentrics.y);
+                let b0 = 1.0 - b1 - b2;
+                assert!((tri[0] * b0 + tri[1] * b1 + tri[2] * b2 - h.position).length() < 1e-5);
+                assert!(
+                    (h.color - Vec3::new(b0, b1, b2)).length() < 1e-5,
+                    "{} {b0} {b1} {b2}",
+                    h.color
+                );
+                let face = (tri[1] - tri[0]).cross(tri[2] - tri[0]).normalize();
+                assert!(
+                    (h.geometric_normal - face).length() < 1e-5,
+                    "counter-clockwise normal"
+                );
+                assert_eq!(h.shading_normal, h.geometric_normal);
             }
             (None, None) => {}
             // Only edge-grazing rays may disagree; they are rare enough to count.
