@@ -36,8 +36,8 @@ struct Cli {
     #[arg(long)]
     map: PathBuf,
 
-    /// Camera to render: its name, its index in the scene, or `all` (scene, BVH and map are
-    /// loaded once for all views).
+    /// Camera to render: its name, its index in the scene (0: the first), or `all` (scene, BVH
+    /// and map are loaded once for all views).
     #[arg(long, default_value = "0")]
     camera: CameraChoice,
 
@@ -54,6 +54,8 @@ struct Cli {
     #[arg(long)]
     adaptive: bool,
 
+    /// Contrast above which a pixel is refined (pairs darker than 1e-3 of the image's mean
+    /// luminance never count).
     #[arg(long, default_value_t = 0.1)]
     adaptive_threshold: f32,
 

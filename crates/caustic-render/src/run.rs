@@ -393,3 +393,46 @@ pub fn write_stats(path: &Path, stats: &RunStats) -> Result<()> {
         Ok(())
     })
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn output_names_for_one_and_many_views() {
+        assert_eq!(
+            output_path("out/ring-{camera}.exr", "top", true),
+            PathBuf::from("out/ring-top.exr")
+        );
+        assert_eq!(
+            output_path("out/ring.exr", "top", false),
+            PathBuf::from("out/ring.exr")
+        );
+        assert_eq!(
+            output_path("out/ring.exr", "top", true),
+            PathBuf::from("out/ring-top.exr")
+        );
+        assert_eq!(output_path("ring", "a", true), PathBuf::from("ring-a"));
+    }
+
+    #[test]
+    fn camera_choice_and_labels() {
+        assert_eq!("all".parse::<CameraChoice>(), Ok(CameraChoice::All));
+        assert_eq!("2".parse::<CameraChoice>(), Ok(CameraChoice::Index(2)));
+        assert_eq!(
+            "Camera.001".parse::<CameraChoice>(),
+            Ok(CameraChoice::Name("Camera.001".into()))
+        );
+        let mut c = Camera {
+            name: "my cam/1".into(),
+            position: glam::Vec3::ZERO,
+            rotation: glam::Quat::IDENTITY,
+            yfov: 1.0,
+            width: 4,
+            height: 3,
+        };
+        assert_eq!(camera_label(&c, 0), "my_cam_1");
+        c.name.clear();
+        assert_eq!(camera_label(&c, 3), "camera3");
+    }
+}
