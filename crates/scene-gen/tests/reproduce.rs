@@ -60,3 +60,17 @@ fn every_scene_loads_with_the_scene_library_and_means_what_scenes_md_says() {
         assert_eq!(s.specular_objects().len(), 1, "{}", spec.name);
     }
 }
+
+#[test]
+fn an_unwritable_destination_is_a_clear_error() {
+    let tmp = tempfile::tempdir().unwrap();
+    let file = tmp.path().join("a-file");
+    std::fs::write(&file, "").unwrap();
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_scene-gen"))
+        .arg(file.join("scenes"))
+        .output()
+        .unwrap();
+    assert!(!out.status.success());
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains("a-file") && !err.contains("panicked"), "{err}");
+}

@@ -308,3 +308,13 @@ fn specular_objects(tris: &[TriangleDesc], materials: &[Material]) -> Vec<Specul
     }
     out
 }
+
+#[cfg(test)]
+mod tests {
+    #[test]
+    fn scene_is_shareable_across_threads() {
+        fn check<T: Send + Sync>() {}
+        check::<super::Scene>();
+        check::<super::Hit>();
+    }
+}
