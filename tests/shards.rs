@@ -16,7 +16,10 @@ fn ring() -> PathBuf {
 }
 
 fn run(cmd: &mut Command) {
-    let out = cmd.stderr(Stdio::piped()).output().expect("running a command");
+    let out = cmd
+        .stderr(Stdio::piped())
+        .output()
+        .expect("running a command");
     assert!(
         out.status.success(),
         "{cmd:?} failed: {}",
@@ -76,9 +79,18 @@ fn single_run_map(dir: &Path) -> PhotonMap {
 }
 
 fn assert_same_map(whole: &PhotonMap, merged: &PhotonMap) {
-    assert!(!whole.is_empty(), "the ring scene must store caustic photons");
-    assert_eq!(merged.header().photons_emitted, whole.header().photons_emitted);
-    assert_eq!(merged.header().photons_emitted, PHOTONS.parse::<u64>().unwrap());
+    assert!(
+        !whole.is_empty(),
+        "the ring scene must store caustic photons"
+    );
+    assert_eq!(
+        merged.header().photons_emitted,
+        whole.header().photons_emitted
+    );
+    assert_eq!(
+        merged.header().photons_emitted,
+        PHOTONS.parse::<u64>().unwrap()
+    );
     assert_eq!(merged.len(), whole.len());
     assert_eq!(merged.power_scale(), whole.power_scale());
     assert!(
@@ -126,5 +138,8 @@ fn trace_shards_script_with_gnu_parallel() {
         .env("PHOTON_BALANCE", common::bin("photon-balance")));
     assert_same_map(&whole, &PhotonMap::open(&merged).unwrap());
     // The script cleans up its shard files.
-    assert_eq!(std::fs::read_dir(dir.path().join("out")).unwrap().count(), 1);
+    assert_eq!(
+        std::fs::read_dir(dir.path().join("out")).unwrap().count(),
+        1
+    );
 }
