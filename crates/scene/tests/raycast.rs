@@ -433,3 +433,63 @@ fn nearby_hits_are_found_at_millimetre_scale() {
         assert!(s.occluded(&ray));
     }
 }
+
+/// The canonical sphere scene under a parent node scaled by 1e-3 and by 1e3: the loader applies
+/// the transform and every camera ray meets the same triangle at the scaled distance.
+#[test]
+fn canonical_sphere_scaled_by_a_node_transform_gives_the_same_hits() {
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenes");
+    let json: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("sphere.gltf")).unwrap()).unwrap();
+    let tmp = tempfile::tempdir().unwrap();
+    std::fs::copy(dir.join("sphere.bin"), tmp.path().join("sphere.bin")).unwrap();
+    let reference = canonical("sphere");
+    for k in [1e-3f32, 1e3] {
+        let mut j = json.clone();
+        let roots = j["scenes"][0]["nodes"].clone();
+        let parent = j["nodes"].as_array().unwrap().len();
+        j["nodes"]
+            .as_array_mut()
+            .unwrap()
+            .push(serde_json::json!({"name": "Scale", "scale": [k, k, k], "children": roots}));
+        j["scenes"][0]["nodes"] = serde_json::json!([parent]);
+        let p = tmp.path().join(format!("scaled{k}.gltf"));
+        std::fs::write(&p, serde_json::to_string(&j).unwrap()).unwrap();
+        let s = Scene::load(&p).unwrap();
+        let cam = &s.cameras[0];
+        let cam0 = &reference.cameras[0];
+        assert!((cam.position - cam0.position * k).length() <= 1e-5 * k);
+        let mut same = 0;
+        for py in (0..cam.height).step_by(7) {
+            for px in (0..cam.width).step_by(7) {
+                let (x, y) = (px as f32 + 0.5, py as f32 + 0.5);
+                let (a, b) = (
+                    reference.intersect(&cam0.ray(x, y)),
+                    s.intersect(&cam.ray(x, y)),
+                );
+                match (a, b) {
+                    (Some(a), Some(b)) => {
+                        assert!(
+                            (a.t - b.t / k).abs() <= 1e-4 * a.t,
+                            "{} vs {}",
+                            a.t,
+                            b.t / k
+                        );
+                        assert!((a.shading_normal - b.shading_normal).length() < 1e-4);
+                        let inner = a
+                            .barycentrics
+                            .min_element()
+                            .min(1.0 - a.barycentrics.element_sum());
+                        if inner > 1e-3 {
+                            assert_eq!(a.primitive, b.primitive);
+                            same += 1;
+                        }
+                    }
+                    (None, None) => {}
+                    (a, b) => panic!("pixel {px},{py}: {a:?} vs {b:?}"),
+                }
+            }
+        }
+        assert!(same > 3000, "{same}");
+    }
+}
