@@ -2,9 +2,17 @@
 //!
 //! - [`Photon`]: exactly 20 bytes (position, RGBE power, quantised incoming direction, flags).
 //! - [`StreamWriter`] / [`StreamReader`]: the chunked photon stream a tracer writes to a pipe.
-//! - [`balance()`]: the left-balanced kd-tree, built in place in heap order.
-//! - [`PhotonMap`]: a balanced (memory-mapped, zero-copy) or arrival-order map, searched by
-//!   [`PhotonMap::locate`] for the N nearest photons into a caller-owned [`NearestPhotons`].
+//! - [`balance()`]: the paper's left-balanced kd-tree, built in place in heap order;
+//!   [`balance_bucketed`]: the same median splits in in-order layout with leaf buckets (the
+//!   faster default of `photon-balance`, still 20 bytes per photon and no pointers);
+//!   [`build_unbalanced`]: the arrival-order tree of the paper's comparison.
+//! - [`PhotonMap`]: a map file opened memory-mapped and zero-copy (or built in memory),
+//!   searched by [`PhotonMap::locate`] for the N nearest photons into a caller-owned
+//!   [`NearestPhotons`], whatever its [`Layout`].
+//!
+//! Power normalisation: a stored power is what the photon carries if its run had emitted
+//! one photon in total; multiply decoded powers by [`PhotonMap::power_scale`]
+//! (1 / photons emitted), so merged shards and runs normalise with no rescaling.
 //!
 //! ```
 //! use glam::Vec3;

@@ -33,8 +33,8 @@ const _: () = assert!(std::mem::size_of::<Photon>() == 20);
 const _: () = assert!(std::mem::align_of::<Photon>() == 4);
 
 impl Photon {
-    /// A photon at `position` carrying `power` (RGB, W; see the power normalisation in the
-    /// crate docs of the renderer), arriving from `incoming`: a unit vector pointing away from
+    /// A photon at `position` carrying `power` (RGB watts, per one emitted photon: see the
+    /// crate docs on power normalisation), arriving from `incoming`: a unit vector pointing away from
     /// the surface, towards where the photon came from. Negative, NaN or infinite power
     /// channels are clamped by [`crate::encode_rgbe`] (never a NaN/Inf photon); the position
     /// must be finite (the stream writer rejects it otherwise).

@@ -4,7 +4,7 @@
 //! photon. A new node splits along the axis in which it differs most from its parent (an
 //! online choice that never splits along a plane all photons share, such as a floor).
 
-use crate::photon::{AXIS_LEAF, Photon};
+use crate::photon::Photon;
 
 pub const NO_CHILD: u32 = u32::MAX;
 
@@ -48,7 +48,6 @@ pub fn build_unbalanced(photons: &mut [Photon]) -> Vec<[u32; 2]> {
             node = child as usize;
         }
     }
-    let _ = AXIS_LEAF;
     links
 }
 
