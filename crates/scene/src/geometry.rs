@@ -145,8 +145,4 @@ impl Geometry {
     pub fn len(&self) -> usize {
         self.triangles.len()
     }
-
-    pub fn is_empty(&self) -> bool {
-        self.triangles.is_empty()
-    }
 }

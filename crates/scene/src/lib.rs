@@ -32,7 +32,7 @@ mod bvh;
 pub mod camera;
 pub mod dielectric;
 mod error;
-pub mod geometry;
+mod geometry;
 pub mod lambert;
 pub mod light;
 mod load;
