@@ -529,4 +529,61 @@ mod tests {
         );
         assert_eq!(l.specular, l.beauty());
     }
+
+    #[test]
+    fn no_search_where_the_map_has_no_photon_within_r() {
+        let s = scene(
+            floor(0),
+            vec![Material::Lambert { albedo: Vec3::ONE }],
+            vec![point(Vec3::new(0.0, 1.0, 0.0), 1.0)],
+        );
+        // Photons only around (1, 0, 1).
+        let photons: Vec<photon_map::Photon> = (0..50)
+            .map(|i| {
+                let a = i as f32 * 0.7;
+                photon_map::Photon::new(
+                    Vec3::new(1.0 + 0.05 * a.cos(), 0.0, 1.0 + 0.05 * a.sin()),
+                    Vec3::ONE,
+                    Vec3::Y,
+                )
+            })
+            .collect();
+        let map = PhotonMap::balanced_in_memory(photons, 1000);
+        let estimate = EstimateSettings {
+            nearest: 10,
+            max_radius: 0.2,
+            filter: crate::estimate::Filter::None,
+        };
+        let w = Whitted {
+            scene: &s,
+            caustics: CausticMap::new(&map, estimate),
+            settings: TraceSettings::default(),
+        };
+        let mut st = ThreadState::new(10);
+        let down = |x: f32, z: f32| Ray::new(Vec3::new(x, 1.0, z), -Vec3::Y);
+        let near = w.radiance(&down(1.0, 1.0), &mut st);
+        assert!(near.caustic.x > 0.0);
+        assert_eq!(
+            (st.counters.photon_lookups, st.counters.lookups_skipped),
+            (1, 0)
+        );
+        // Inside the box grown by R but at its corner, farther than R from every photon: searched,
+        // nothing found; beyond the box: skipped.
+        let edge = w.radiance(&down(1.0 + 0.05 + 0.19, 1.0 + 0.05 + 0.19), &mut st);
+        assert_eq!(edge.caustic, Vec3::ZERO);
+        assert_eq!(
+            (st.counters.photon_lookups, st.counters.lookups_skipped),
+            (2, 0)
+        );
+        let far = w.radiance(&down(-1.0, -1.0), &mut st);
+        assert_eq!(far.caustic, Vec3::ZERO);
+        assert!(far.direct.x > 0.0);
+        assert_eq!(
+            (st.counters.photon_lookups, st.counters.lookups_skipped),
+            (2, 1)
+        );
+        // An empty map: no caustic pass at all.
+        let empty = PhotonMap::balanced_in_memory(Vec::new(), 1000);
+        assert!(CausticMap::new(&empty, estimate).is_none());
+    }
 }
