@@ -65,40 +65,44 @@ pub struct Estimate {
     pub found: usize,
 }
 
-/// The caustic radiance estimate at `x` with unit normal `n` (facing the viewer), over the
-/// photons `found` by an N-nearest search within `settings.max_radius`. `power_scale` turns a
-/// stored power into watts (`PhotonMap::power_scale`, 1 / photons emitted); `brdf(w_p)` is the
-/// receiver's f_r for the viewer's direction and the photon's incoming direction `w_p`.
+/// The caustic radiance estimate at a receiver point with unit normal `n` (facing the viewer),
+/// over the photons `found` by an N-nearest search within `settings.max_radius`, with `dist2`
+/// their squared distances to the point (same order, as the search reports them).
+/// `power_scale` turns a stored power into watts (`PhotonMap::power_scale`, 1 / photons
+/// emitted); `brdf(w_p)` is the receiver's f_r for the viewer's direction and the photon's
+/// incoming direction `w_p`.
 pub fn radiance_estimate<P: PhotonSample>(
-    x: Vec3,
     n: Vec3,
     found: &[P],
+    dist2: &[f32],
     settings: &EstimateSettings,
     power_scale: f32,
     mut brdf: impl FnMut(Vec3) -> Vec3,
 ) -> Estimate {
+    debug_assert_eq!(found.len(), dist2.len());
     let max_r2 = settings.max_radius * settings.max_radius;
     let mut r2 = if found.len() >= settings.nearest {
-        found
-            .iter()
-            .map(|p| p.position().distance_squared(x))
-            .fold(0.0f32, f32::max)
+        dist2.iter().copied().fold(0.0f32, f32::max)
     } else {
         max_r2
     };
-    // N photons piled on x itself give r = 0, an infinite density: fall back to the
+    // N photons piled on the point itself give r = 0, an infinite density: fall back to the
     // fixed-radius estimate rather than produce Inf.
     if r2 <= 0.0 {
         r2 = max_r2;
     }
+    let result = |sum: Vec3, norm: f32| Estimate {
+        radiance: if norm > 0.0 {
+            sum * (power_scale / norm)
+        } else {
+            Vec3::ZERO
+        },
+        radius: r2.max(0.0).sqrt(),
+        found: found.len(),
+    };
     if found.is_empty() || r2 <= 0.0 {
-        return Estimate {
-            radiance: Vec3::ZERO,
-            radius: r2.max(0.0).sqrt(),
-            found: found.len(),
-        };
+        return result(Vec3::ZERO, 0.0);
     }
-    let r = r2.sqrt();
     let mut sum = Vec3::ZERO;
     match settings.filter {
         Filter::None => {
@@ -108,28 +112,19 @@ pub fn radiance_estimate<P: PhotonSample>(
                     sum += brdf(wp) * p.power();
                 }
             }
-            Estimate {
-                radiance: sum * (power_scale / (std::f32::consts::PI * r2)),
-                radius: r,
-                found: found.len(),
-            }
+            result(sum, std::f32::consts::PI * r2)
         }
         Filter::Cone { k } => {
             let k = k.max(1.0);
-            for p in found {
+            let inv_kr = 1.0 / (k * r2.sqrt());
+            for (p, &d2) in found.iter().zip(dist2) {
                 let wp = p.incoming();
                 if wp.dot(n) > 0.0 {
-                    let d = p.position().distance(x);
-                    let w = (1.0 - d / (k * r)).max(0.0);
+                    let w = (1.0 - d2.sqrt() * inv_kr).max(0.0);
                     sum += brdf(wp) * p.power() * w;
                 }
             }
-            let norm = (1.0 - 2.0 / (3.0 * k)) * std::f32::consts::PI * r2;
-            Estimate {
-                radiance: sum * (power_scale / norm),
-                radius: r,
-                found: found.len(),
-            }
+            result(sum, (1.0 - 2.0 / (3.0 * k)) * std::f32::consts::PI * r2)
         }
     }
 }
@@ -154,6 +149,11 @@ mod tests {
         fn incoming(&self) -> Vec3 {
             self.dir
         }
+    }
+
+    /// Squared distances to the origin, where the tests put the receiver point.
+    fn d2(ps: &[P]) -> Vec<f32> {
+        ps.iter().map(|p| p.pos.length_squared()).collect()
     }
 
     fn settings(n: usize, r: f32, filter: Filter) -> EstimateSettings {
@@ -194,9 +194,9 @@ mod tests {
             },
         ];
         let e = radiance_estimate(
-            Vec3::ZERO,
             Vec3::Y,
             &ps,
+            &d2(&ps),
             &settings(2, 1.0, Filter::None),
             0.5,
             |_| Vec3::splat(1.0 / std::f32::consts::PI),
@@ -216,9 +216,9 @@ mod tests {
             dir: Vec3::Y,
         }];
         let e = radiance_estimate(
-            Vec3::ZERO,
             Vec3::Y,
             &ps,
+            &d2(&ps),
             &settings(10, 0.5, Filter::None),
             1.0,
             |_| Vec3::ONE,
@@ -232,9 +232,9 @@ mod tests {
     fn photons_from_behind_the_surface_do_not_count() {
         let mut ps = disc(50, 0.1, Vec3::ONE, Vec3::Y);
         let front = radiance_estimate(
-            Vec3::ZERO,
             Vec3::Y,
             &ps,
+            &d2(&ps),
             &settings(50, 1.0, Filter::None),
             1.0,
             |_| Vec3::ONE,
@@ -255,9 +255,9 @@ mod tests {
             dir: Vec3::X,
         });
         let both = radiance_estimate(
-            Vec3::ZERO,
             Vec3::Y,
             &ps,
+            &d2(&ps),
             &settings(101, 1.0, Filter::None),
             1.0,
             |_| Vec3::ONE,
@@ -284,9 +284,9 @@ mod tests {
         ];
         // A BRDF that is 3 for direction a and 1 for anything else.
         let e = radiance_estimate(
-            Vec3::ZERO,
             Vec3::Y,
             &ps,
+            &d2(&ps),
             &settings(2, 1.0, Filter::None),
             1.0,
             |w| {
@@ -311,9 +311,9 @@ mod tests {
         near.sort_by(|p, q| p.pos.length().total_cmp(&q.pos.length()));
         near.truncate(400);
         let plain = radiance_estimate(
-            Vec3::ZERO,
             Vec3::Y,
             &near,
+            &d2(&near),
             &settings(400, 1.0, Filter::None),
             1.0,
             |_| Vec3::ONE,
@@ -325,9 +325,9 @@ mod tests {
         );
         for k in [1.0, 1.5, 3.0] {
             let cone = radiance_estimate(
-                Vec3::ZERO,
                 Vec3::Y,
                 &near,
+                &d2(&near),
                 &settings(400, 1.0, Filter::Cone { k }),
                 1.0,
                 |_| Vec3::ONE,
@@ -351,9 +351,9 @@ mod tests {
             5
         ];
         let e = radiance_estimate(
-            Vec3::ZERO,
             Vec3::Y,
             &ps,
+            &d2(&ps),
             &settings(5, 0.1, Filter::None),
             1.0,
             |_| Vec3::ONE,
@@ -363,9 +363,9 @@ mod tests {
         assert!((e.radiance.x - expect).abs() < 1e-4 * expect);
         let none: [P; 0] = [];
         let e = radiance_estimate(
-            Vec3::ZERO,
             Vec3::Y,
             &none,
+            &d2(&none),
             &settings(5, 0.1, Filter::None),
             1.0,
             |_| Vec3::ONE,

@@ -250,10 +250,19 @@ impl Whitted<'_> {
             if c.may_have_photons_near(x) {
                 let r = c.estimate.max_radius;
                 c.map.locate(x, r * r, &mut st.nearest);
-                let e =
-                    radiance_estimate(x, n, st.nearest.found(), &c.estimate, c.power_scale, |wp| {
-                        material.brdf(n, wo, wp, hit.color)
-                    });
+                let constant = match material {
+                    // A Lambertian f_r does not depend on w_p: evaluate it once.
+                    Material::Lambert { .. } => Some(material.brdf(n, wo, n, hit.color)),
+                    _ => None,
+                };
+                let e = radiance_estimate(
+                    n,
+                    st.nearest.found(),
+                    st.nearest.distances2(),
+                    &c.estimate,
+                    c.power_scale,
+                    |wp| constant.unwrap_or_else(|| material.brdf(n, wo, wp, hit.color)),
+                );
                 st.counters.photon_lookups += 1;
                 st.counters.photons_found += e.found as u64;
                 st.counters.radius_sum += e.radius as f64;
