@@ -4,7 +4,7 @@ use bytemuck::{Pod, Zeroable};
 use glam::Vec3;
 
 use crate::direction::{decode_direction, encode_direction};
-use crate::rgbe::{decode_rgbe, encode_rgbe};
+use crate::rgbe::{decode_rgbe, encode_rgbe, encode_rgbe_dithered};
 
 /// The low two bits of `flags`: the kd-tree split axis of this node (0 = x, 1 = y, 2 = z).
 pub const AXIS_MASK: u16 = 0b11;
@@ -46,6 +46,16 @@ impl Photon {
             theta,
             phi,
             flags: 0,
+        }
+    }
+
+    /// As [`Photon::new`], with the power encoded by stochastic rounding
+    /// ([`crate::rgbe::encode_rgbe_dithered`]): `u` is a uniform random number in [0, 1).
+    /// Tracers use this so that the stored power is unbiased whatever the scene's scale.
+    pub fn new_dithered(position: Vec3, power: Vec3, incoming: Vec3, u: f32) -> Photon {
+        Photon {
+            energy: encode_rgbe_dithered(power, u),
+            ..Photon::new(position, Vec3::ZERO, incoming)
         }
     }
 

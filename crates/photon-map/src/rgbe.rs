@@ -33,6 +33,38 @@ pub fn encode_rgbe(c: Vec3) -> [u8; 4] {
     [m[0], m[1], m[2], (e + 128) as u8]
 }
 
+/// Encodes RGB power as RGBE with stochastic rounding: `u` in [0, 1) is a uniform random
+/// number (the tracer's, so the output stays deterministic). Truncating or rounding to the
+/// nearest step is biased by up to 1/256 of the value, the same bias for every photon of equal
+/// power, so a scene scaled by 1e-3 would render 0.2% brighter or darker than at scale 1. With
+/// the dither the decoded value is unbiased: E[decode] = c (but in the top half-step of a
+/// mantissa and below 1.5 steps), each channel still within 1/128 of the largest, at the same
+/// 20 bytes.
+pub fn encode_rgbe_dithered(c: Vec3, u: f32) -> [u8; 4] {
+    #[allow(clippy::manual_clamp)]
+    let c = c.to_array().map(|v| v.max(0.0).min(MAX_VALUE));
+    let v = c[0].max(c[1]).max(c[2]);
+    if v < f32::MIN_POSITIVE {
+        return [0; 4];
+    }
+    let e = ((v.to_bits() >> 23) & 0xff) as i32 - 126;
+    let scale = exp2i(8 - e);
+    // The decoder returns the middle of a step (m + 0.5): floor(x + u - 0.5) + 0.5 has mean x.
+    let u = if u.is_finite() {
+        u.clamp(0.0, 1.0) as f64
+    } else {
+        0.5
+    };
+    // Below 1.5 steps the plain encoder is kept: a dithered 0 would decode to exactly 0, more
+    // than one step off (such channels are under 1.2% of the largest one, the bias negligible).
+    let m = c.map(|x| {
+        let y = x as f64 * scale;
+        let y = if y < 1.5 { y } else { y + u - 0.5 };
+        y.floor().clamp(0.0, 255.0) as u8
+    });
+    [m[0], m[1], m[2], (e + 128) as u8]
+}
+
 /// Decodes RGBE; a zero mantissa decodes to exactly 0, others to the middle of their step.
 pub fn decode_rgbe(rgbe: [u8; 4]) -> Vec3 {
     if rgbe[3] == 0 {
@@ -80,6 +112,39 @@ mod tests {
                 check_round_trip(Vec3::new(v * 0.7, v, 0.0));
                 check_round_trip(Vec3::splat(v));
             }
+        }
+    }
+
+    #[test]
+    fn dithered_encoding_keeps_the_bounds_and_is_unbiased() {
+        for k in -30..=30 {
+            let v = 3.718 * 10f32.powi(k);
+            let c = Vec3::new(v, v * 0.6, v * 0.01);
+            let n = 4096;
+            let mut sum = glam::DVec3::ZERO;
+            for i in 0..n {
+                let u = (i as f32 + 0.5) / n as f32;
+                let d = decode_rgbe(encode_rgbe_dithered(c, u));
+                for j in 0..3 {
+                    assert!((d[j] - c[j]).abs() <= v / 128.0, "{c:?} -> {d:?}");
+                }
+                sum += d.as_dvec3();
+            }
+            let mean = sum / n as f64;
+            // Plain encoding is off by up to 1/256 here; dithered, only by the u grid's step.
+            for j in 0..2 {
+                let rel = (mean[j] - c[j] as f64).abs() / c[j] as f64;
+                assert!(
+                    rel < 2e-5,
+                    "{c:?}: dithered mean {mean:?}, relative bias {rel:e}"
+                );
+            }
+        }
+        // The same clamping as the plain encoder.
+        for u in [0.0, 0.5, 0.999_999, f32::NAN] {
+            assert_eq!(encode_rgbe_dithered(Vec3::ZERO, u), [0; 4]);
+            assert!(decode_rgbe(encode_rgbe_dithered(Vec3::splat(f32::NAN), u)).is_finite());
+            assert!(decode_rgbe(encode_rgbe_dithered(Vec3::splat(f32::INFINITY), u)).is_finite());
         }
     }
 

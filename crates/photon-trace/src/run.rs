@@ -128,7 +128,7 @@ pub fn run<W: Write>(
             caustics
                 .par_iter()
                 .with_min_len(1024)
-                .map(|c| Photon::new(c.position, c.power, c.incoming))
+                .map(|c| Photon::new_dithered(c.position, c.power, c.incoming, c.dither))
                 .collect_into_vec(&mut records);
             writer.push_all(&records)?;
             counts += c;

@@ -17,6 +17,8 @@ pub struct Caustic {
     pub power: Vec3,
     /// Unit vector pointing away from the surface, towards where the photon came from.
     pub incoming: Vec3,
+    /// Uniform in [0, 1): the dither of the power's RGBE encoding (unbiased quantisation).
+    pub dither: f32,
 }
 
 /// What became of a photon.
@@ -98,6 +100,7 @@ pub fn trace_photon_observed(
                     position: hit.position,
                     power,
                     incoming: -d,
+                    dither: rng.next_f32(),
                 });
             }
             Material::Mirror { reflectance } => {
