@@ -151,7 +151,9 @@ impl MirrorSetup {
             if p.x.abs() > self.floor_half || p.z.abs() > self.floor_half {
                 continue;
             }
-            out.push(Photon::new(p, power, -r));
+            // Dithered RGBE, as photon-trace stores them: every photon here has the same power,
+            // so plain rounding would bias the whole caustic by up to 1/256.
+            out.push(Photon::new_dithered(p, power, -r, rng.next_f32()));
         }
         out
     }
@@ -288,18 +290,18 @@ mod tests {
     #[test]
     fn photon_density_matches_irradiance() {
         let s = MirrorSetup::canonical();
-        let emitted = 400_000u64;
+        let emitted = 2_000_000u64;
         let ps = s.photons(emitted, 1);
         for c in [Vec3::new(-0.6, 0.0, 0.0), Vec3::new(0.2, 0.0, 0.5)] {
             let half = 0.1;
-            let power: f32 = ps
+            let inside: Vec<&Photon> = ps
                 .iter()
                 .filter(|p| {
                     let d = p.position() - c;
                     d.x.abs() < half && d.z.abs() < half
                 })
-                .map(|p| p.power().x)
-                .sum();
+                .collect();
+            let power: f32 = inside.iter().map(|p| p.power().x).sum();
             let measured = power / emitted as f32 / (4.0 * half * half);
             // E averaged over the square (midpoint rule on a fine grid).
             let k = 20;
@@ -315,9 +317,12 @@ mod tests {
                 }
             }
             exact /= (k * k) as f32;
+            // Equal-power photons: the count is Poisson, relative error 1/sqrt(count); 4 sigma.
+            let bound = 4.0 / (inside.len() as f32).sqrt();
             assert!(
-                (measured / exact - 1.0).abs() < 0.05,
-                "at {c}: {measured} vs {exact}"
+                (measured / exact - 1.0).abs() < bound,
+                "at {c}: {measured} vs {exact} ({} photons)",
+                inside.len()
             );
         }
     }

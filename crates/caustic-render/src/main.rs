@@ -97,9 +97,10 @@ struct Cli {
     #[arg(long, conflicts_with = "png")]
     no_png: bool,
 
-    /// PNG exposure in stops (the preview is beauty x 2^exposure, sRGB, clipped).
-    #[arg(long, default_value_t = 0.0, allow_negative_numbers = true)]
-    exposure: f32,
+    /// PNG exposure: `auto` (the 99th percentile of the beauty's luminance maps to white) or
+    /// stops (the preview is beauty x 2^exposure, sRGB, clipped). The EXR never has exposure.
+    #[arg(long, default_value = "auto", allow_negative_numbers = true, value_parser = parse_exposure)]
+    exposure: Exposure,
 
     /// Write the run's statistics (per view: seconds_render, rays, lookups...) as JSON.
     #[arg(long)]
@@ -134,6 +135,20 @@ fn parse_resolution(s: &str) -> Result<(u32, u32), String> {
         return Err(format!("resolution {s:?} out of range"));
     }
     Ok((w, h))
+}
+
+/// `--exposure`: None is `auto`, otherwise a finite number of stops.
+#[derive(Clone, Copy, Debug)]
+struct Exposure(Option<f32>);
+
+fn parse_exposure(s: &str) -> Result<Exposure, String> {
+    if s == "auto" {
+        return Ok(Exposure(None));
+    }
+    match s.parse::<f32>() {
+        Ok(v) if v.is_finite() => Ok(Exposure(Some(v))),
+        _ => Err(format!("expected `auto` or a number of stops, got `{s}`")),
+    }
 }
 
 fn main() {
@@ -171,7 +186,7 @@ fn real_main() -> Result<()> {
     opts.output = cli.output;
     opts.png = cli.png;
     opts.no_png = cli.no_png;
-    opts.exposure = cli.exposure;
+    opts.exposure = cli.exposure.0;
     opts.force = cli.force;
     opts.seed = cli.seed;
     let stats = run(&opts, |line| eprintln!("{line}"))?;

@@ -168,6 +168,24 @@ fn srgb(u: f32) -> f32 {
     }
 }
 
+/// The exposure (stops) that maps the 99th percentile of the beauty's luminance to 1, so a
+/// preview shows the scene whatever the lights' units; bright caustic cores may clip. 0 for
+/// an image with no light.
+pub fn auto_exposure(layers: &Layers) -> f32 {
+    let mut lum: Vec<f32> = layers
+        .beauty
+        .iter()
+        .map(|&c| crate::adaptive::luminance(c))
+        .filter(|l| l.is_finite() && *l > 0.0)
+        .collect();
+    if lum.is_empty() {
+        return 0.0;
+    }
+    let k = ((lum.len() - 1) as f64 * 0.99) as usize;
+    let (_, p99, _) = lum.select_nth_unstable_by(k, f32::total_cmp);
+    -p99.log2()
+}
+
 /// 8-bit sRGB preview of the beauty layer, scaled by 2^exposure and clipped.
 pub fn preview_rgb8(layers: &Layers, exposure: f32) -> Vec<u8> {
     let scale = 2f32.powf(exposure);
@@ -217,6 +235,20 @@ mod tests {
             caustic: f(100.0),
             specular: f(1000.0),
         }
+    }
+
+    #[test]
+    fn auto_exposure_maps_the_99th_percentile_to_white() {
+        let mut l = layers();
+        l.beauty = (0..1000).map(|i| Vec3::splat(i as f32 * 0.01)).collect();
+        // The 99th percentile of the non-zero luminances 0.01 .. 9.99 is 9.89.
+        let e = auto_exposure(&l);
+        assert!((2f32.powf(e) * 9.89 - 1.0).abs() < 1e-3, "{e}");
+        // Scaling the image by 8 lowers the exposure by 3 stops: the preview is the same.
+        l.beauty.iter_mut().for_each(|c| *c *= 8.0);
+        assert!((auto_exposure(&l) - (e - 3.0)).abs() < 1e-4);
+        l.beauty.iter_mut().for_each(|c| *c = Vec3::ZERO);
+        assert_eq!(auto_exposure(&l), 0.0);
     }
 
     #[test]

@@ -10,7 +10,7 @@ use photon_map::PhotonMap;
 use scene::{Camera, Scene};
 
 use crate::estimate::{EstimateSettings, Filter};
-use crate::output::{write_atomically, write_exr, write_png};
+use crate::output::{auto_exposure, write_atomically, write_exr, write_png};
 use crate::stats::{RunStats, ViewStats};
 use crate::view::{Adaptive, ViewSettings, render_view};
 use crate::whitted::{CausticMap, TraceSettings, Whitted};
@@ -59,7 +59,8 @@ pub struct Options {
     /// PNG path or pattern; None: beside the EXR, same name.
     pub png: Option<String>,
     pub no_png: bool,
-    pub exposure: f32,
+    /// PNG exposure in stops; None: automatic ([`crate::output::auto_exposure`]).
+    pub exposure: Option<f32>,
     pub force: bool,
     pub seed: u64,
 }
@@ -81,7 +82,7 @@ impl Options {
             output: None,
             png: None,
             no_png: false,
-            exposure: 0.0,
+            exposure: None,
             force: false,
             seed: 0,
         }
@@ -352,7 +353,8 @@ pub fn render_loaded(
         progress.finish_and_clear();
         write_exr(&exr_path, &view.layers)?;
         if let Some(p) = &png_path {
-            write_png(p, &view.layers, opts.exposure)?;
+            let exposure = opts.exposure.unwrap_or_else(|| auto_exposure(&view.layers));
+            write_png(p, &view.layers, exposure)?;
         }
         let mut vs = ViewStats::new(&label, camera.width, camera.height, &view.counters);
         vs.seconds_render = seconds_render;
