@@ -123,6 +123,11 @@ fn trace_shards_script_with_gnu_parallel() {
         .status()
         .is_ok_and(|s| s.success());
     if !has_parallel {
+        // CI installs it (.ci/run): there, a missing parallel is a failure, not a skip.
+        assert!(
+            std::env::var_os("CI").is_none(),
+            "GNU parallel is not installed, and CI must test scripts/trace-shards"
+        );
         eprintln!("GNU parallel is not installed: scripts/trace-shards not tested");
         return;
     }
