@@ -1,7 +1,9 @@
 //! Closest-hit rays per second through the scene layer (`Scene::intersect`, full hit record)
 //! against obvhs's raw traversal on the same rays: (a) the scene's own BVH without the hit
 //! record (`Scene::intersect_raw`) and (b) a CWBVH built directly with obvhs over the same
-//! world-space triangles, traversed as obvhs's examples do. 1 and 2 threads.
+//! world-space triangles, traversed as obvhs's examples do (its Moeller-Trumbore test on tight
+//! boxes, where the scene uses the watertight test on slightly padded boxes: (b) includes that
+//! cost, (a) does not). 1 and 2 threads.
 //!
 //! `cargo bench -p scene --bench raycast` (add `-- --quick` for fewer rays and rounds).
 

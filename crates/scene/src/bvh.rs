@@ -5,21 +5,44 @@ use std::time::Duration;
 use glam::Vec3A;
 use obvhs::{
     BvhBuildParams,
-    cwbvh::{CwBvh, builder::build_cwbvh_from_tris},
+    aabb::Aabb,
+    cwbvh::{CwBvh, builder::build_cwbvh},
     ray::{Ray as BvhRay, RayHit},
     triangle::Triangle,
 };
 
 use crate::Ray;
 use crate::geometry::Packed;
+use crate::watertight::{self, RaySpace, TriangleHit};
 
-/// Builds without spatial pre-splits, so the primitive order is a permutation of the input.
-pub fn build(triangles: &[Triangle]) -> CwBvh {
+/// How far each triangle's box is grown, relative to the largest coordinate magnitude.
+///
+/// obvhs's node test (slabs in f32, no rounding allowance) is not conservative: a ray through
+/// the boundary between two tight child boxes, such as the shared edge of two triangles of a
+/// flat tessellated floor (boxes of zero thickness), can have its slab distances rounded so
+/// that it misses both boxes, and so both triangles, however watertight the triangle test.
+/// The slab distances' roundoff is a few ulps of the coordinates involved (box corners and ray
+/// origin); 2^-18 is 32 ulps of the largest coordinate, which covers rays whose origins are
+/// within several times the scene's coordinate magnitude. Boxes grow by about 1e-6 of it.
+pub const BOX_PADDING: f32 = 1.0 / (1 << 18) as f32;
+
+/// Builds without spatial pre-splits, so the primitive order is a permutation of the input,
+/// over the triangles' boxes padded by [`BOX_PADDING`] times `magnitude` (the largest
+/// coordinate magnitude of `triangles`).
+pub fn build(triangles: &[Triangle], magnitude: f32) -> CwBvh {
     let params = BvhBuildParams {
         pre_split: false,
         ..BvhBuildParams::medium_build()
     };
-    build_cwbvh_from_tris(triangles, params, &mut Duration::default())
+    let pad = Vec3A::splat(magnitude * BOX_PADDING);
+    let boxes: Vec<Aabb> = triangles
+        .iter()
+        .map(|t| {
+            let b = t.aabb();
+            Aabb::new(b.min - pad, b.max + pad)
+        })
+        .collect();
+    build_cwbvh(&boxes, params, &mut Duration::default())
 }
 
 /// Power of two that brings the largest coordinate magnitude `m` into [2^16, 2^17).
@@ -50,13 +73,22 @@ pub fn to_bvh_ray(ray: &Ray, scale: f32) -> BvhRay {
     )
 }
 
+/// The watertight test of `tri` for the traversal's ray `r` (its current t range), whose
+/// ray space is `space`.
+#[inline(always)]
+fn intersect(space: &RaySpace, tri: &Triangle, r: &BvhRay) -> Option<TriangleHit> {
+    watertight::intersect(space, tri.v0, tri.v1, tri.v2, r.tmin, r.tmax)
+}
+
 /// Closest hit: (index in `triangles`, t in world units), with `triangles` in the BVH's
-/// primitive order and coordinates times `scale`.
+/// primitive order and coordinates times `scale`. No hit record: the benchmarks' baseline.
 #[inline]
 pub fn closest(bvh: &CwBvh, triangles: &[Packed], scale: f32, ray: &Ray) -> Option<(u32, f32)> {
+    let r = to_bvh_ray(ray, scale);
+    let space = RaySpace::new(r.origin, r.direction);
     let mut hit = RayHit::none();
-    if bvh.ray_traverse(to_bvh_ray(ray, scale), &mut hit, |r, id| {
-        triangles[id].tri.intersect(r)
+    if bvh.ray_traverse(r, &mut hit, |r, id| {
+        intersect(&space, &triangles[id].tri, r).map_or(f32::INFINITY, |h| h.t)
     }) {
         Some((hit.primitive_id, hit.t / scale))
     } else {
@@ -67,46 +99,24 @@ pub fn closest(bvh: &CwBvh, triangles: &[Packed], scale: f32, ray: &Ray) -> Opti
 /// Whether anything is hit in (0, t_max).
 #[inline]
 pub fn any(bvh: &CwBvh, triangles: &[Packed], scale: f32, ray: &Ray) -> bool {
-    !bvh.ray_traverse_miss(to_bvh_ray(ray, scale), |r, id| {
-        triangles[id].tri.intersect(r)
+    let r = to_bvh_ray(ray, scale);
+    let space = RaySpace::new(r.origin, r.direction);
+    !bvh.ray_traverse_miss(r, |r, id| {
+        intersect(&space, &triangles[id].tri, r).map_or(f32::INFINITY, |h| h.t)
     })
 }
 
 /// What the closest-hit traversal keeps of the triangle it hit: the barycentric weights of
-/// its second and third vertices and its unnormalised counter-clockwise normal.
+/// its second and third vertices.
 #[derive(Clone, Copy, Debug, Default)]
 pub struct Barycentric {
     pub u: f32,
     pub v: f32,
-    pub normal: Vec3A,
-}
-
-/// obvhs's own Moeller-Trumbore test (`Triangle::intersect`, the same operations in the same
-/// order, so the same hits), also returning what the hit record needs, so the triangle hit is
-/// not intersected a second time.
-#[inline(always)]
-fn intersect_uv(tri: &Triangle, ray: &BvhRay) -> (f32, Barycentric) {
-    let e1 = tri.v0 - tri.v1;
-    let e2 = tri.v2 - tri.v0;
-    let n = e1.cross(e2);
-    let c = tri.v0 - ray.origin;
-    let r = ray.direction.cross(c);
-    let inv_det = 1.0 / n.dot(ray.direction);
-    let u = r.dot(e2) * inv_det;
-    let v = r.dot(e1) * inv_det;
-    let w = 1.0 - u - v;
-    // All three weights non-negative (no sign bit set), as obvhs tests it.
-    let hit = u.to_bits() | v.to_bits() | w.to_bits();
-    if inv_det != 0.0 && hit & 0x8000_0000 == 0 {
-        let t = n.dot(c) * inv_det;
-        if t >= ray.tmin && t <= ray.tmax {
-            return (t, Barycentric { u, v, normal: -n });
-        }
-    }
-    (f32::INFINITY, Barycentric::default())
 }
 
 /// Closest hit with its barycentrics: (index in `triangles`, t in world units, barycentrics).
+/// The weights come from the same watertight test that found the hit, so the triangle hit is
+/// not intersected a second time.
 #[inline]
 pub fn closest_uv(
     bvh: &CwBvh,
@@ -114,15 +124,20 @@ pub fn closest_uv(
     scale: f32,
     ray: &Ray,
 ) -> Option<(u32, f32, Barycentric)> {
+    let r = to_bvh_ray(ray, scale);
+    let space = RaySpace::new(r.origin, r.direction);
     let mut hit = RayHit::none();
     let mut best = Barycentric::default();
-    let found = bvh.ray_traverse(to_bvh_ray(ray, scale), &mut hit, |r, id| {
-        let (t, b) = intersect_uv(&triangles[id].tri, r);
-        // The traversal keeps a candidate exactly when t < r.tmax.
-        if t < r.tmax {
-            best = b;
+    let found = bvh.ray_traverse(r, &mut hit, |r, id| {
+        match intersect(&space, &triangles[id].tri, r) {
+            // The traversal keeps a candidate exactly when t < r.tmax.
+            Some(h) if h.t < r.tmax => {
+                best = Barycentric { u: h.u, v: h.v };
+                h.t
+            }
+            Some(h) => h.t,
+            None => f32::INFINITY,
         }
-        t
     });
     found.then(|| (hit.primitive_id, hit.t / scale, best))
 }

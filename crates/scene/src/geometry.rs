@@ -92,7 +92,7 @@ impl Geometry {
                 v2: Vec3A::from(t.positions[2]) * scale,
             })
             .collect();
-        let bvh = bvh::build(&tris);
+        let bvh = bvh::build(&tris, m * scale);
         let order = &bvh.primitive_indices;
         assert_eq!(
             order.len(),

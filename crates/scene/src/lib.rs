@@ -1,7 +1,9 @@
 //! The scene library shared by the photon tracer and the renderer: glTF 2.0 loading (meshes,
 //! cameras, KHR_lights_punctual lights, the material mapping of SCENES.md), ray casting over an
-//! obvhs CWBVH with scale-independent self-intersection avoidance, and the materials of the
-//! paper: perfect mirror, smooth dielectric (with nested media), Lambert and Schlick.
+//! obvhs CWBVH with a watertight triangle test (Woop, Benthin and Wald: no ray slips between
+//! triangles sharing an edge) and scale-independent self-intersection avoidance, and the
+//! materials of the paper: perfect mirror, smooth dielectric (with nested media), Lambert and
+//! Schlick.
 //!
 //! Scene conventions beyond SCENES.md:
 //! - nested dielectrics: a material's `extras` may carry `"priority": <integer>` (default 0);
@@ -43,6 +45,7 @@ pub mod offset;
 pub mod ray;
 mod scene;
 pub mod schlick;
+mod watertight;
 
 pub use camera::Camera;
 pub use error::SceneError;

@@ -215,7 +215,8 @@ impl Scene {
         let (u, v) = (b.u, b.v);
         let w = 1.0 - u - v;
         let position = v0 + (v1 - v0) * u + (v2 - v0) * v;
-        let face = Vec3::from(b.normal).normalize_or(Vec3::Y);
+        // Counter-clockwise, from the BVH's coordinates (the same direction as world's).
+        let face = Vec3::from((tri.v1 - tri.v0).cross(tri.v2 - tri.v0)).normalize_or(Vec3::Y);
         let ng = if packed.flags & geometry::FLIP != 0 {
             -face
         } else {
