@@ -19,18 +19,7 @@ fn exp2i(e: i32) -> f64 {
 
 /// Encodes RGB power as RGBE (clamping bad input as described in the module docs).
 pub fn encode_rgbe(c: Vec3) -> [u8; 4] {
-    // `max(0)` maps NaN to 0 too (f32::max returns the non-NaN operand; clamp would keep NaN).
-    #[allow(clippy::manual_clamp)]
-    let c = c.to_array().map(|v| v.max(0.0).min(MAX_VALUE));
-    let v = c[0].max(c[1]).max(c[2]);
-    if v < f32::MIN_POSITIVE {
-        return [0; 4];
-    }
-    // v = m * 2^e with m in [0.5, 1): e from the IEEE exponent field (v is normal here).
-    let e = ((v.to_bits() >> 23) & 0xff) as i32 - 126;
-    let scale = exp2i(8 - e);
-    let m = c.map(|x| ((x as f64 * scale) as u32).min(255) as u8);
-    [m[0], m[1], m[2], (e + 128) as u8]
+    encode_with(c, f64::floor)
 }
 
 /// Encodes RGB power as RGBE with stochastic rounding: `u` in [0, 1) is a uniform random
@@ -41,27 +30,27 @@ pub fn encode_rgbe(c: Vec3) -> [u8; 4] {
 /// mantissa and below 1.5 steps), each channel still within 1/128 of the largest, at the same
 /// 20 bytes.
 pub fn encode_rgbe_dithered(c: Vec3, u: f32) -> [u8; 4] {
+    let u = if u.is_finite() { u.clamp(0.0, 1.0) as f64 } else { 0.5 };
+    // The decoder returns the middle of a step (m + 0.5): floor(y + u - 0.5) + 0.5 has mean y.
+    // Below 1.5 steps the plain encoder is kept: a dithered 0 would decode to exactly 0, more
+    // than one step off (such channels are under 1.2% of the largest one, the bias negligible).
+    encode_with(c, |y| if y < 1.5 { y } else { y + u - 0.5 }.floor())
+}
+
+/// The shared encoder: clamping, the shared exponent, and `mantissa` turning a channel in
+/// units of the exponent's step into its mantissa byte (before the clamp to 0..=255).
+fn encode_with(c: Vec3, mantissa: impl Fn(f64) -> f64) -> [u8; 4] {
+    // `max(0)` maps NaN to 0 too (f32::max returns the non-NaN operand; clamp would keep NaN).
     #[allow(clippy::manual_clamp)]
     let c = c.to_array().map(|v| v.max(0.0).min(MAX_VALUE));
     let v = c[0].max(c[1]).max(c[2]);
     if v < f32::MIN_POSITIVE {
         return [0; 4];
     }
+    // v = m * 2^e with m in [0.5, 1): e from the IEEE exponent field (v is normal here).
     let e = ((v.to_bits() >> 23) & 0xff) as i32 - 126;
     let scale = exp2i(8 - e);
-    // The decoder returns the middle of a step (m + 0.5): floor(x + u - 0.5) + 0.5 has mean x.
-    let u = if u.is_finite() {
-        u.clamp(0.0, 1.0) as f64
-    } else {
-        0.5
-    };
-    // Below 1.5 steps the plain encoder is kept: a dithered 0 would decode to exactly 0, more
-    // than one step off (such channels are under 1.2% of the largest one, the bias negligible).
-    let m = c.map(|x| {
-        let y = x as f64 * scale;
-        let y = if y < 1.5 { y } else { y + u - 0.5 };
-        y.floor().clamp(0.0, 255.0) as u8
-    });
+    let m = c.map(|x| mantissa(x as f64 * scale).clamp(0.0, 255.0) as u8);
     [m[0], m[1], m[2], (e + 128) as u8]
 }
 
