@@ -1,6 +1,6 @@
 //! The triangles of a scene in the BVH's primitive order, with their per-vertex attributes.
 
-use glam::{Vec3, Vec3A};
+use glam::{Vec2, Vec3, Vec3A};
 use obvhs::triangle::Triangle;
 
 use crate::bvh;
@@ -54,11 +54,14 @@ pub(crate) struct Packed {
     pub original: u32,
     /// FLIP: the front (the side the shading normals point to) is against the
     /// counter-clockwise winding. SMOOTH: `Geometry::shading` holds its vertex normals.
+    /// TEXTURED: `Geometry::uvs` holds the texture coordinates its material's base-colour
+    /// texture reads.
     pub flags: u32,
 }
 
 pub(crate) const FLIP: u32 = 1;
 pub(crate) const SMOOTH: u32 = 2;
+pub(crate) const TEXTURED: u32 = 4;
 
 /// Triangles reordered once to the BVH's primitive order, so traversal indexes them directly.
 pub struct Geometry {
@@ -70,12 +73,20 @@ pub struct Geometry {
     pub(crate) shading: Vec<[Vec3; 3]>,
     /// Empty when no triangle has vertex colours.
     pub(crate) colors: Vec<[Vec3; 3]>,
+    /// Texture coordinates per triangle; empty when no triangle is textured.
+    pub(crate) uvs: Vec<[Vec2; 3]>,
 }
 
 impl Geometry {
     /// Builds from triangles that passed [`check`]; `None` when `input` is empty.
-    /// `ids[i]` is the id reported for `input[i]` in hits.
-    pub fn build(input: &[TriangleDesc], ids: &[u32]) -> Option<Geometry> {
+    /// `ids[i]` is the id reported for `input[i]` in hits. `uvs` is empty or holds, for each
+    /// input triangle, the texture coordinates of its material's base-colour texture (`None`:
+    /// not textured).
+    pub fn build(
+        input: &[TriangleDesc],
+        ids: &[u32],
+        uvs: &[Option<[Vec2; 3]>],
+    ) -> Option<Geometry> {
         if input.is_empty() {
             return None;
         }
@@ -101,11 +112,13 @@ impl Geometry {
         );
         let any_color = input.iter().any(|t| t.colors.is_some());
         let any_normals = input.iter().any(|t| t.normals.is_some());
+        let any_uv = uvs.iter().any(|u| u.is_some());
         let mut g = Geometry {
             triangles: Vec::with_capacity(order.len()),
             scale,
             shading: Vec::new(),
             colors: Vec::new(),
+            uvs: Vec::new(),
             bvh: obvhs::cwbvh::CwBvh::default(),
         };
         for &i in order {
@@ -124,6 +137,10 @@ impl Geometry {
             if !flat {
                 flags |= SMOOTH;
             }
+            let uv = uvs.get(i as usize).copied().flatten();
+            if uv.is_some() {
+                flags |= TEXTURED;
+            }
             g.triangles.push(Packed {
                 tri: tris[i as usize],
                 material: t.material,
@@ -136,6 +153,9 @@ impl Geometry {
             }
             if any_color {
                 g.colors.push(t.colors.unwrap_or([Vec3::ONE; 3]));
+            }
+            if any_uv {
+                g.uvs.push(uv.unwrap_or([Vec2::ZERO; 3]));
             }
         }
         g.bvh = bvh;

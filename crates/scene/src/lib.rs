@@ -16,6 +16,9 @@
 //! - surfaces are two-sided (`doubleSided` is not read); a dielectric's vertex normals (or its
 //!   winding, without them) point out of the solid.
 //! - [`Hit::primitive`] is the triangle's index in load order, stable across BVH builds.
+//! - receivers' base-colour textures (PNG or JPEG; embedded, data: URI or a file beside the
+//!   scene) are sampled at the hit and multiplied into [`Hit::color`] with the vertex colour;
+//!   see [`texture`]. Their alpha, KHR_texture_transform and all other textures are ignored.
 //!
 //! ```no_run
 //! use scene::{Scene, Ray};
@@ -45,6 +48,7 @@ pub mod offset;
 pub mod ray;
 mod scene;
 pub mod schlick;
+pub mod texture;
 mod watertight;
 
 pub use camera::Camera;
@@ -56,3 +60,4 @@ pub use medium::{Interface, Medium, MediumStack};
 pub use mirror::reflect;
 pub use ray::Ray;
 pub use scene::{Hit, Scene, SpecularObject};
+pub use texture::Texture;

@@ -2,10 +2,11 @@
 //! perspective cameras, KHR_lights_punctual point and spot lights, and the materials mapped as
 //! SCENES.md says.
 
-use std::collections::BTreeSet;
+use std::collections::{BTreeMap, BTreeSet};
 use std::path::Path;
+use std::sync::Arc;
 
-use glam::{Mat3, Mat4, Vec3};
+use glam::{Mat3, Mat4, Vec2, Vec3};
 use gltf::accessor::{DataType, Dimensions};
 use gltf::json::validation::Validate;
 
@@ -13,6 +14,7 @@ use crate::camera::DEFAULT_WIDTH;
 use crate::geometry::{self, Rejected, TriangleDesc};
 use crate::light::LUMENS_PER_WATT;
 use crate::material::{MaterialDesc, map_material};
+use crate::texture::{self, Filter, Sampler, Texture, Wrap};
 use crate::{Camera, Light, LightKind, Scene, SceneError};
 
 /// Extensions this loader understands; any other in `extensionsRequired` is an error.
@@ -87,6 +89,8 @@ pub fn load(path: &Path) -> Result<Scene, SceneError> {
 
     // Materials, plus one for primitives without a material (the glTF default material).
     let mut materials = Vec::new();
+    let mut textures: Vec<Option<Texture>> = Vec::new();
+    let mut images = BTreeMap::new();
     for m in doc.materials() {
         let name = m
             .name()
@@ -96,17 +100,35 @@ pub fn load(path: &Path) -> Result<Scene, SceneError> {
         for w in w {
             warnings.push(format!("material {name}: {w}"));
         }
+        let info = m.pbr_metallic_roughness().base_color_texture();
+        let texture = match info {
+            Some(info) if mat.receives_caustics() => Some(
+                base_color_texture(root, &info, base, &buffers, &mut images, &mut warnings)
+                    .map_err(|e| err(format!("material {name}: base colour texture: {e}")))?,
+            ),
+            Some(_) => {
+                warnings.push(format!(
+                    "material {name}: base colour texture ignored (only receivers are textured)"
+                ));
+                None
+            }
+            None => None,
+        };
         materials.push(mat);
+        textures.push(texture);
     }
     let default_material = materials.len() as u32;
     materials.push(map_material(&MaterialDesc::default()).map_err(err)?.0);
+    textures.push(None);
 
     let scene = doc
         .default_scene()
         .or_else(|| doc.scenes().next())
         .ok_or_else(|| err("no scene, so no triangles".into()))?;
 
+    let any_texture = textures.iter().any(Option::is_some);
     let mut triangles = Vec::new();
+    let mut uvs = Vec::new();
     let mut cameras = Vec::new();
     let mut lights = Vec::new();
     let mut object = 0u32;
@@ -125,17 +147,34 @@ pub fn load(path: &Path) -> Result<Scene, SceneError> {
         if let Some(mesh) = node.mesh() {
             for prim in mesh.primitives() {
                 let mut added = Vec::new();
-                read_primitive(&prim, world, &buffers, &mut added, &mut warnings).map_err(|m| {
+                let mat = prim
+                    .material()
+                    .index()
+                    .map_or(default_material, |i| i as u32);
+                let tex_coord = textures[mat as usize].as_ref().map(|t| t.tex_coord);
+                let prim_err = |m: String| {
                     err(format!(
                         "mesh {} primitive {}: {m}",
                         mesh.index(),
                         prim.index()
                     ))
-                })?;
-                let mat = prim
-                    .material()
-                    .index()
-                    .map_or(default_material, |i| i as u32);
+                };
+                let mut added_uvs = Vec::new();
+                read_primitive(
+                    &prim,
+                    world,
+                    &buffers,
+                    tex_coord,
+                    &mut added,
+                    &mut added_uvs,
+                    &mut warnings,
+                )
+                .map_err(prim_err)?;
+                if any_texture {
+                    // Kept in step with `triangles` (None: untextured).
+                    added_uvs.resize(added.len(), None);
+                    uvs.extend(added_uvs);
+                }
                 for t in &mut added {
                     t.material = mat;
                     t.object = object;
@@ -170,7 +209,8 @@ pub fn load(path: &Path) -> Result<Scene, SceneError> {
     if triangles.is_empty() {
         return Err(err("no triangles in the default scene".into()));
     }
-    let mut s = Scene::from_triangles(path, triangles, materials, lights, cameras)?;
+    let mut s =
+        Scene::from_textured_triangles(path, triangles, uvs, materials, textures, lights, cameras)?;
     if s.degenerate > 0 {
         warnings.push(format!(
             "{} degenerate (zero-area) triangles dropped",
@@ -215,8 +255,16 @@ fn describe(m: &gltf::Material, warnings: &mut Warnings) -> MaterialDesc {
         d.schlick_sigma = o.get("schlick_sigma").and_then(|v| v.as_f64());
         d.priority = o.get("priority").and_then(|v| v.as_i64());
     }
-    if pbr.base_color_texture().is_some() {
-        warnings.push("base colour textures ignored (baseColorFactor used)".into());
+    if pbr
+        .base_color_texture()
+        .and_then(|t| {
+            t.extensions()
+                .map(|e| e.contains_key("KHR_texture_transform"))
+        })
+        .unwrap_or(false)
+    {
+        warnings
+            .push("KHR_texture_transform ignored (texture coordinates used as they are)".into());
     }
     if pbr.metallic_roughness_texture().is_some() {
         warnings.push("metallic-roughness textures ignored".into());
@@ -245,11 +293,15 @@ fn describe(m: &gltf::Material, warnings: &mut Warnings) -> MaterialDesc {
     d
 }
 
+/// Appends the primitive's triangles to `out` and, when `tex_coord` names a TEXCOORD set (its
+/// material's base-colour texture reads one), their texture coordinates to `uvs_out`.
 fn read_primitive(
     prim: &gltf::Primitive,
     world: Mat4,
     buffers: &[gltf::buffer::Data],
+    tex_coord: Option<u32>,
     out: &mut Vec<TriangleDesc>,
+    uvs_out: &mut Vec<Option<[Vec2; 3]>>,
     warnings: &mut Warnings,
 ) -> Result<(), String> {
     use gltf::mesh::Mode;
@@ -332,6 +384,10 @@ fn read_primitive(
         }
         None => None,
     };
+    let uvs = match tex_coord {
+        Some(set) => read_uvs(prim, set, &reader, positions.len(), warnings)?,
+        None => None,
+    };
     let indices: Vec<u32> = match prim.indices() {
         Some(acc) => {
             let idx: Vec<u32> = reader
@@ -398,8 +454,163 @@ fn read_primitive(
             material: 0,
             object: 0,
         });
+        if let Some(uv) = &uvs {
+            uvs_out.push(Some(c.map(|i| uv[i as usize])));
+        }
     }
     Ok(())
+}
+
+/// The TEXCOORD_`set` of each vertex (float, or normalised unsigned byte or short), or `None`
+/// with a warning when the primitive has no such set (its triangles are then untextured).
+fn read_uvs<'a, 's, F>(
+    prim: &gltf::Primitive,
+    set: u32,
+    reader: &gltf::mesh::Reader<'a, 's, F>,
+    vertices: usize,
+    warnings: &mut Warnings,
+) -> Result<Option<Vec<Vec2>>, String>
+where
+    F: Clone + Fn(gltf::Buffer<'a>) -> Option<&'s [u8]>,
+{
+    let what = format!("TEXCOORD_{set}");
+    let Some(acc) = prim.get(&gltf::Semantic::TexCoords(set)) else {
+        warnings.push(format!(
+            "primitives without the {what} their base colour texture reads left untextured"
+        ));
+        return Ok(None);
+    };
+    {
+        use {DataType::*, Dimensions::*};
+        check_accessor(&acc, &what, &[(F32, Vec2), (U8, Vec2), (U16, Vec2)])?;
+    }
+    if acc.data_type() != DataType::F32 && !acc.normalized() {
+        return Err(format!(
+            "{what} is an unnormalised integer accessor (glTF allows only normalised ones)"
+        ));
+    }
+    let uv: Vec<Vec2> = reader
+        .read_tex_coords(set)
+        .ok_or_else(|| format!("{what} accessor reaches past the end of its buffer"))?
+        .into_f32()
+        .map(Vec2::from)
+        .collect();
+    if uv.len() != vertices {
+        return Err(format!(
+            "{} {what} coordinates for {vertices} positions",
+            uv.len()
+        ));
+    }
+    if uv.iter().any(|c| !c.is_finite()) {
+        return Err(format!("{what} has NaN or infinite coordinates"));
+    }
+    Ok(Some(uv))
+}
+
+/// The base-colour texture a material's texture info names, decoding its image once per
+/// document (`images` caches them by index).
+fn base_color_texture(
+    root: &gltf::json::Root,
+    info: &gltf::texture::Info,
+    base: &Path,
+    buffers: &[gltf::buffer::Data],
+    images: &mut BTreeMap<usize, Arc<texture::Image>>,
+    warnings: &mut Warnings,
+) -> Result<Texture, String> {
+    let tex = info.texture();
+    let sampler = tex.sampler();
+    let wrap = |w: gltf::texture::WrappingMode| match w {
+        gltf::texture::WrappingMode::ClampToEdge => Wrap::ClampToEdge,
+        gltf::texture::WrappingMode::MirroredRepeat => Wrap::MirroredRepeat,
+        gltf::texture::WrappingMode::Repeat => Wrap::Repeat,
+    };
+    // No mip maps: the magnification filter serves for both.
+    let filter = match sampler.mag_filter() {
+        Some(gltf::texture::MagFilter::Nearest) => Filter::Nearest,
+        _ => Filter::Bilinear,
+    };
+    if sampler.min_filter().is_some_and(|f| {
+        use gltf::texture::MinFilter::*;
+        !matches!(f, Linear | Nearest)
+    }) {
+        warnings.push("mip-mapped minification filters sampled without mip maps".into());
+    }
+    let img = tex.source();
+    let image = match images.get(&img.index()) {
+        Some(i) => i.clone(),
+        None => {
+            let i = Arc::new(decode_image(root, &img, base, buffers)?);
+            images.insert(img.index(), i.clone());
+            i
+        }
+    };
+    Ok(Texture {
+        image,
+        tex_coord: info.tex_coord(),
+        sampler: Sampler {
+            wrap_s: wrap(sampler.wrap_s()),
+            wrap_t: wrap(sampler.wrap_t()),
+            filter,
+        },
+    })
+}
+
+/// Reads and decodes an image (PNG or JPEG: a buffer view, a data: URI or a file beside the
+/// scene). The error names the image and its file.
+fn decode_image(
+    root: &gltf::json::Root,
+    img: &gltf::Image,
+    base: &Path,
+    buffers: &[gltf::buffer::Data],
+) -> Result<texture::Image, String> {
+    let json = img.index();
+    let mut label = format!("image {json}");
+    if let Some(n) = img.name() {
+        label += &format!(" ({n})");
+    }
+    // Checked here because gltf's `Image::source` unwraps these.
+    let j = &root.images[json];
+    if j.buffer_view.is_some() && j.mime_type.is_none() {
+        return Err(format!("{label}: in a buffer view without a mimeType"));
+    }
+    if j.buffer_view.is_none() && j.uri.is_none() {
+        return Err(format!("{label}: has neither a uri nor a bufferView"));
+    }
+    match img.source() {
+        gltf::image::Source::Uri { uri, .. } => {
+            if !uri.starts_with("data:") {
+                label += &format!(" file {}", base.join(uri).display());
+            }
+        }
+        gltf::image::Source::View { view, .. } => {
+            let len = buffers.get(view.buffer().index()).map_or(0, |b| b.0.len());
+            if view
+                .offset()
+                .checked_add(view.length())
+                .is_none_or(|end| end > len)
+            {
+                return Err(format!(
+                    "{label}: buffer view {} reaches past the end of its buffer",
+                    view.index()
+                ));
+            }
+        }
+    }
+    let data = gltf::image::Data::from_source(img.source(), Some(base), buffers).map_err(|e| {
+        let why = match e {
+            gltf::Error::Io(e) => format!("cannot read: {e}"),
+            gltf::Error::Image(e) => format!("cannot decode: {e}"),
+            gltf::Error::UnsupportedImageEncoding => {
+                "not a PNG or JPEG image (by its MIME type or file extension)".into()
+            }
+            gltf::Error::UnsupportedImageFormat(_) => "unsupported pixel format".into(),
+            gltf::Error::UnsupportedScheme => "unsupported URI scheme".into(),
+            gltf::Error::Base64(e) => format!("bad base64 data: {e}"),
+            e => e.to_string(),
+        };
+        format!("{label}: {why}")
+    })?;
+    texture::Image::from_gltf(&data).map_err(|e| format!("{label}: {e}"))
 }
 
 fn check_vec3_f32(acc: &gltf::Accessor, what: &str) -> Result<(), String> {

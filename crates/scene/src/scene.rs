@@ -5,6 +5,7 @@ use std::path::Path;
 use glam::{Vec2, Vec3};
 
 use crate::geometry::{self, Geometry, Rejected, TriangleDesc};
+use crate::texture::Texture;
 use crate::{Camera, Light, Material, Ray, SceneError, bvh, offset};
 
 /// A ray's closest intersection.
@@ -26,7 +27,9 @@ pub struct Hit {
     pub primitive: u32,
     /// Index into `Scene::materials`.
     pub material: u32,
-    /// Interpolated COLOR_0, or white.
+    /// The receiver's colour factor: interpolated COLOR_0 (or white) times the RGB of the
+    /// material's base-colour texture at the interpolated texture coordinate, when it has one.
+    /// The material's own colour (baseColorFactor) is not included.
     pub color: Vec3,
     /// Absolute floating-point error bound of `position`, used by [`Hit::spawn`].
     pub error: f32,
@@ -81,6 +84,8 @@ pub struct Scene {
     pub lights: Vec<Light>,
     pub materials: Vec<Material>,
     pub(crate) geometry: Geometry,
+    /// Base-colour texture per material index (empty when no material has one).
+    pub(crate) textures: Vec<Option<Texture>>,
     pub(crate) warnings: Vec<String>,
     pub(crate) specular: Vec<SpecularObject>,
     pub(crate) bounds: (Vec3, Vec3),
@@ -102,16 +107,65 @@ impl Scene {
         lights: Vec<Light>,
         cameras: Vec<Camera>,
     ) -> Result<Scene, SceneError> {
+        Scene::from_textured_triangles(
+            name,
+            triangles,
+            Vec::new(),
+            materials,
+            Vec::new(),
+            lights,
+            cameras,
+        )
+    }
+
+    /// [`Scene::from_triangles`] with base-colour textures: `textures` is empty or has one
+    /// entry per material; `uvs` is empty or has one entry per triangle, the coordinates its
+    /// material's texture reads (`None`, or a material without a texture: untextured).
+    pub fn from_textured_triangles(
+        name: &Path,
+        triangles: Vec<TriangleDesc>,
+        uvs: Vec<Option<[Vec2; 3]>>,
+        materials: Vec<Material>,
+        mut textures: Vec<Option<Texture>>,
+        lights: Vec<Light>,
+        cameras: Vec<Camera>,
+    ) -> Result<Scene, SceneError> {
+        if !uvs.is_empty() && uvs.len() != triangles.len() {
+            return Err(SceneError::new(
+                name,
+                format!(
+                    "{} texture coordinates for {} triangles",
+                    uvs.len(),
+                    triangles.len()
+                ),
+            ));
+        }
+        if textures.len() > materials.len() {
+            return Err(SceneError::new(
+                name,
+                format!(
+                    "{} textures for {} materials",
+                    textures.len(),
+                    materials.len()
+                ),
+            ));
+        }
+        if textures.iter().all(|t| t.is_none()) {
+            textures.clear();
+        } else {
+            textures.resize(materials.len(), None);
+        }
         let mut kept = Vec::with_capacity(triangles.len());
+        let mut kept_uvs = Vec::new();
         let mut ids = Vec::with_capacity(triangles.len());
         let mut degenerate = 0;
         for (i, t) in triangles.into_iter().enumerate() {
             match geometry::check(&t.positions) {
-                Ok(_) => {
-                    kept.push(t);
-                    ids.push(i as u32);
+                Ok(_) => {}
+                Err(Rejected::Degenerate) => {
+                    degenerate += 1;
+                    continue;
                 }
-                Err(Rejected::Degenerate) => degenerate += 1,
                 Err(Rejected::NotFinite) => {
                     return Err(SceneError::new(
                         name,
@@ -119,14 +173,24 @@ impl Scene {
                     ));
                 }
             }
-            if let Some(t) = kept.last()
-                && t.material as usize >= materials.len()
-            {
+            if t.material as usize >= materials.len() {
                 return Err(SceneError::new(
                     name,
                     format!("triangle {i} has no material {}", t.material),
                 ));
             }
+            if !textures.is_empty() && !uvs.is_empty() {
+                let uv = uvs[i].filter(|_| textures[t.material as usize].is_some());
+                if uv.is_some_and(|uv| !uv.iter().all(|c| c.is_finite())) {
+                    return Err(SceneError::new(
+                        name,
+                        format!("triangle {i} has a NaN or infinite texture coordinate"),
+                    ));
+                }
+                kept_uvs.push(uv);
+            }
+            kept.push(t);
+            ids.push(i as u32);
         }
         if kept.is_empty() {
             return Err(SceneError::new(name, "no triangles"));
@@ -140,12 +204,13 @@ impl Scene {
                 hi = hi.max(p);
             }
         }
-        let geometry = Geometry::build(&kept, &ids).expect("non-empty");
+        let geometry = Geometry::build(&kept, &ids, &kept_uvs).expect("non-empty");
         Ok(Scene {
             cameras,
             lights,
             materials,
             geometry,
+            textures,
             warnings: Vec::new(),
             specular,
             bounds: (lo, hi),
@@ -228,10 +293,16 @@ impl Scene {
         } else {
             ng
         };
-        let color = match g.colors.get(i) {
+        let mut color = match g.colors.get(i) {
             Some(c) => c[0] * w + c[1] * u + c[2] * v,
             None => Vec3::ONE,
         };
+        if packed.flags & geometry::TEXTURED != 0
+            && let Some(Some(tex)) = self.textures.get(packed.material as usize)
+        {
+            let c = &g.uvs[i];
+            color *= tex.sample(c[0] * w + c[1] * u + c[2] * v);
+        }
         Hit {
             t,
             position,
@@ -261,6 +332,12 @@ impl Scene {
 
     pub fn material(&self, hit: &Hit) -> &Material {
         &self.materials[hit.material as usize]
+    }
+
+    /// The base-colour texture of material `material`, if it has one (already applied to
+    /// [`Hit::color`]).
+    pub fn base_color_texture(&self, material: u32) -> Option<&Texture> {
+        self.textures.get(material as usize)?.as_ref()
     }
 
     /// A camera by name, or by index written as a number.
