@@ -297,11 +297,8 @@ impl Scene {
             Some(c) => c[0] * w + c[1] * u + c[2] * v,
             None => Vec3::ONE,
         };
-        if packed.flags & geometry::TEXTURED != 0
-            && let Some(Some(tex)) = self.textures.get(packed.material as usize)
-        {
-            let c = &g.uvs[i];
-            color *= tex.sample(c[0] * w + c[1] * u + c[2] * v);
+        if packed.flags & geometry::TEXTURED != 0 {
+            color *= self.texture_color(i, packed.material, w, u, v);
         }
         Hit {
             t,
@@ -313,6 +310,19 @@ impl Scene {
             material: packed.material,
             color,
             error: offset::position_error(v0, v1, v2),
+        }
+    }
+
+    /// The base-colour texture of `material` at the barycentrics (w, u, v) of triangle `i`
+    /// (BVH order). Out of line: untextured scenes keep the hit record small.
+    #[inline(never)]
+    fn texture_color(&self, i: usize, material: u32, w: f32, u: f32, v: f32) -> Vec3 {
+        match self.textures.get(material as usize) {
+            Some(Some(tex)) => {
+                let c = &self.geometry.uvs[i];
+                tex.sample(c[0] * w + c[1] * u + c[2] * v)
+            }
+            _ => Vec3::ONE,
         }
     }
 
