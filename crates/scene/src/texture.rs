@@ -110,7 +110,7 @@ impl Image {
 
     /// From the gltf crate's decoded image (grey, grey-alpha, RGB or RGBA; 8 or 16 bits, or
     /// float), treating integer data as sRGB-encoded (glTF: base colour textures are sRGB) and
-    /// float data as linear. Alpha is dropped.
+    /// float data as linear, clamped to [0, 1]. Alpha is dropped.
     pub fn from_gltf(data: &gltf::image::Data) -> Result<Image, String> {
         use gltf::image::Format::*;
         let (w, h) = (data.width, data.height);
@@ -160,7 +160,8 @@ impl Image {
                 Image::from_linear(w, h, t)
             }
             _ => {
-                let v = |b: &[u8]| f32::from_ne_bytes([b[0], b[1], b[2], b[3]]);
+                // A base colour is a reflectance: kept in [0, 1] (NaN is caught below).
+                let v = |b: &[u8]| f32::from_ne_bytes([b[0], b[1], b[2], b[3]]).clamp(0.0, 1.0);
                 let t = texels.map(|p| Vec3::from(rgb(p, &v))).collect();
                 Image::from_linear(w, h, t)
             }
@@ -304,6 +305,55 @@ mod tests {
                 }
             }
         }
+    }
+
+    #[test]
+    fn gltf_pixel_formats_decode_to_linear_rgb() {
+        use gltf::image::{Data, Format};
+        let data = |format, pixels: Vec<u8>| Data {
+            pixels,
+            format,
+            width: 1,
+            height: 1,
+        };
+        let code128 = 0.215_860_5;
+        // Grey fills all three channels; alpha is dropped.
+        let grey = Image::from_gltf(&data(Format::R8G8, vec![128, 7])).unwrap();
+        assert!(
+            (grey.texel(0, 0) - Vec3::splat(code128))
+                .abs()
+                .max_element()
+                < 1e-6
+        );
+        let rgba = Image::from_gltf(&data(Format::R8G8B8A8, vec![255, 128, 0, 0])).unwrap();
+        assert!(
+            (rgba.texel(0, 0) - Vec3::new(1.0, code128, 0.0))
+                .abs()
+                .max_element()
+                < 1e-6
+        );
+        // 16 bits: 32896 / 65535 is 128 / 255 exactly.
+        let deep: Vec<u8> = [32896u16, 65535, 0]
+            .iter()
+            .flat_map(|v| v.to_ne_bytes())
+            .collect();
+        let d = Image::from_gltf(&data(Format::R16G16B16, deep)).unwrap();
+        assert!(
+            (d.texel(0, 0) - Vec3::new(code128, 1.0, 0.0))
+                .abs()
+                .max_element()
+                < 1e-6
+        );
+        // Float data is already linear (and clamped to a reflectance).
+        let f: Vec<u8> = [0.25f32, 2.0, -1.0]
+            .iter()
+            .flat_map(|v| v.to_ne_bytes())
+            .collect();
+        let fl = Image::from_gltf(&data(Format::R32G32B32FLOAT, f)).unwrap();
+        assert_eq!(fl.texel(0, 0), Vec3::new(0.25, 1.0, 0.0));
+        let nan: Vec<u8> = [f32::NAN; 3].iter().flat_map(|v| v.to_ne_bytes()).collect();
+        assert!(Image::from_gltf(&data(Format::R32G32B32FLOAT, nan)).is_err());
+        assert!(Image::from_gltf(&data(Format::R8G8B8, vec![1, 2])).is_err());
     }
 
     #[test]

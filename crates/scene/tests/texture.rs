@@ -385,3 +385,156 @@ fn ignored_textures_and_untextured_primitives_warn() {
     );
     assert!(s.base_color_texture(0).is_some_and(|t| t.tex_coord == 1));
 }
+
+/// Corrupted textured files (a random number or name replaced, image bytes damaged) load or
+/// fail with a one-line error, never panic.
+#[test]
+fn corrupted_textured_files_never_panic() {
+    let dir = tempfile::tempdir().unwrap();
+    let bytes = png(&TEXELS, 2, 2);
+    let mut base = quad("f32");
+    let view = base.push(
+        "bufferViews",
+        json!({"buffer": 0, "byteOffset": base.bin.len(), "byteLength": bytes.len()}),
+    );
+    base.bin.extend_from_slice(&bytes);
+    base.json["images"] = json!([{"bufferView": view, "mimeType": "image/png"}]);
+    sampler(&mut base, json!({"magFilter": NEAREST, "wrapS": MIRROR}));
+    let bad = [
+        json!(-1),
+        json!(0),
+        json!(1),
+        json!(3),
+        json!(1e30),
+        json!("x"),
+        json!(null),
+        json!(5121),
+        json!(9728),
+        json!(33071),
+        json!("VEC2"),
+        json!("image/jpeg"),
+        json!("data:image/png;base64,AAA"),
+    ];
+    let mut state = 987654321u64;
+    let mut next = |n: usize| {
+        state = state
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
+        ((state >> 33) as usize) % n.max(1)
+    };
+    fn leaves(v: &serde_json::Value, path: Vec<String>, out: &mut Vec<Vec<String>>) {
+        match v {
+            serde_json::Value::Object(m) => m.iter().for_each(|(k, x)| {
+                let mut p = path.clone();
+                p.push(k.clone());
+                leaves(x, p, out)
+            }),
+            serde_json::Value::Array(a) => a.iter().enumerate().for_each(|(i, x)| {
+                let mut p = path.clone();
+                p.push(i.to_string());
+                leaves(x, p, out)
+            }),
+            _ => out.push(path),
+        }
+    }
+    let mut paths = Vec::new();
+    leaves(&base.json, vec![], &mut paths);
+    for case in 0..300 {
+        let mut d = Doc {
+            json: base.json.clone(),
+            bin: base.bin.clone(),
+        };
+        let p = &paths[next(paths.len())];
+        let mut v = &mut d.json;
+        for k in p {
+            v = match v {
+                serde_json::Value::Array(a) => &mut a[k.parse::<usize>().unwrap()],
+                other => &mut other[k.as_str()],
+            };
+        }
+        *v = bad[next(bad.len())].clone();
+        if next(3) == 0 {
+            // Damage the image's bytes.
+            let at = d.bin.len() - bytes.len() + next(bytes.len());
+            d.bin[at] ^= 1 << next(8);
+        }
+        let p = d.write_glb(dir.path(), &format!("case{case}"));
+        let r = std::panic::catch_unwind(|| {
+            Scene::load(&p).map(|s| {
+                s.intersect(&Ray::new(Vec3::new(0.3, 1.0, 0.6), -Vec3::Y))
+                    .map_or(Vec3::ONE, |h| h.color)
+            })
+        });
+        assert!(r.is_ok(), "case {case} panicked: {}", d.json);
+        match r.unwrap() {
+            Ok(c) => assert!(c.is_finite() && c.min_element() >= 0.0, "case {case}: {c}"),
+            Err(e) => assert!(!e.to_string().contains('\n'), "{e}"),
+        }
+    }
+}
+
+/// The constructor for generated scenes: textures by material, coordinates by triangle.
+#[test]
+fn from_textured_triangles_checks_its_input() {
+    use glam::Vec2;
+    use scene::TriangleDesc;
+    use scene::texture::{Filter, Image, Sampler, Texture, Wrap};
+    use std::sync::Arc;
+    // Material 0's triangle at the origin, material 1's two metres along x.
+    let tri = |material: u32| {
+        let o = Vec3::X * 2.0 * material as f32;
+        TriangleDesc {
+            positions: [o, o + Vec3::X, o + Vec3::Z],
+            normals: None,
+            colors: None,
+            material,
+            object: 0,
+        }
+    };
+    let img = Image::from_srgb8(2, 2, TEXELS.to_vec()).unwrap();
+    let tex = Texture {
+        image: Arc::new(img),
+        tex_coord: 0,
+        sampler: Sampler {
+            wrap_s: Wrap::Repeat,
+            wrap_t: Wrap::Repeat,
+            filter: Filter::Nearest,
+        },
+    };
+    let lambert = Material::Lambert { albedo: Vec3::ONE };
+    let uv = Some([Vec2::ZERO, Vec2::new(0.0, 2.0), Vec2::new(2.0, 0.0)]);
+    let make = |uvs: Vec<Option<[Vec2; 3]>>, tris| {
+        Scene::from_textured_triangles(
+            Path::new("generated"),
+            tris,
+            uvs,
+            vec![lambert, lambert],
+            vec![Some(tex.clone()), None],
+            vec![],
+            vec![],
+        )
+    };
+    // Material 0 textured, material 1 not (its coordinates are ignored).
+    let s = make(vec![uv, uv], vec![tri(0), tri(1)]).unwrap();
+    let down = |x, z| Ray::new(Vec3::new(x, 1.0, z), -Vec3::Y);
+    // At (x, z) the barycentrics are (u, v) = (x, z), so uv = (2 z, 2 x), repeating.
+    for (x, z, i) in [(0.1, 0.2, 0), (0.6, 0.3, 1), (0.3, 0.6, 2), (0.1, 0.8, 1)] {
+        let c = s.intersect(&down(x, z)).unwrap().color;
+        assert!(close(c, linear(i), 1e-6), "at ({x}, {z}): {c}");
+    }
+    assert_eq!(s.intersect(&down(2.1, 0.2)).unwrap().color, Vec3::ONE);
+    let e = make(vec![uv], vec![tri(0), tri(1)])
+        .err()
+        .unwrap()
+        .to_string();
+    assert!(e.contains("1 texture coordinates for 2 triangles"), "{e}");
+    let nan = Some([Vec2::NAN; 3]);
+    let e = make(vec![nan, uv], vec![tri(0), tri(1)])
+        .err()
+        .unwrap()
+        .to_string();
+    assert!(
+        e.contains("triangle 0") && e.contains("texture coordinate"),
+        "{e}"
+    );
+}
