@@ -195,6 +195,15 @@ pub(crate) fn locate_heap(photons: &[Photon], x: [f32; 3], np: &mut NearestPhoto
     loop {
         // Descend towards x, deferring far children whose plane is within the radius.
         while i <= n {
+            if 8 * i <= n {
+                // The node's eight great-grandchildren are contiguous (160 bytes): fetch
+                // them three levels ahead of the descent.
+                let block = photons.as_ptr().wrapping_add(8 * i - 1) as *const u8;
+                prefetch(block);
+                prefetch(block.wrapping_add(64));
+                prefetch(block.wrapping_add(128));
+                prefetch(block.wrapping_add(159));
+            }
             let p = &photons[i - 1];
             if 2 * i <= n {
                 let axis = p.axis().min(2);
@@ -235,7 +244,49 @@ pub(crate) fn locate_heap(photons: &[Photon], x: [f32; 3], np: &mut NearestPhoto
     }
 }
 
+/// Asks the cache for the line holding `p` (a hint: never faults, whatever the address).
+#[inline(always)]
+fn prefetch<T>(p: *const T) {
+    #[cfg(target_arch = "x86_64")]
+    // SAFETY: a prefetch is only a hint; it reads nothing and cannot fault, even for an
+    // address outside any allocation (SSE is part of the x86_64 baseline).
+    unsafe {
+        core::arch::x86_64::_mm_prefetch(p as *const i8, core::arch::x86_64::_MM_HINT_T0)
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    let _ = p;
+}
+
+/// Prefetches what the bucketed search reads first in range `[lo, hi)`: its median photon
+/// (which may straddle two lines), or the whole bucket if the range is a leaf.
+#[inline(always)]
+fn prefetch_range(photons: &[Photon], bucket: usize, lo: usize, hi: usize) {
+    let base = photons.as_ptr();
+    if hi - lo > bucket {
+        let mid = base.wrapping_add(lo + (hi - lo) / 2);
+        prefetch(mid);
+        prefetch((mid as *const u8).wrapping_add(19));
+    } else if hi > lo {
+        let (a, b) = (
+            base.wrapping_add(lo) as *const u8,
+            base.wrapping_add(hi) as *const u8,
+        );
+        let mut line = a;
+        while line < b {
+            prefetch(line);
+            line = line.wrapping_add(64);
+        }
+        prefetch(b.wrapping_sub(1));
+    }
+}
+
 /// Search of the bucketed in-order layout (see [`crate::Layout::Bucketed`]).
+///
+/// The layout is implicit, so the nodes a descent may read next are known before the
+/// comparisons that choose among them: both children of each node are prefetched as soon as
+/// the node is reached (below the top levels a large map's nodes are not in the caches, and
+/// each level's load would otherwise wait for the previous one's), and the next deferred range is
+/// prefetched while a bucket is scanned.
 pub(crate) fn locate_bucketed(
     photons: &[Photon],
     bucket: usize,
@@ -244,9 +295,12 @@ pub(crate) fn locate_bucketed(
 ) {
     let bucket = bucket.max(1);
     let (mut lo, mut hi) = (0usize, photons.len());
+    prefetch_range(photons, bucket, lo, hi);
     loop {
         while hi - lo > bucket {
             let mid = lo + (hi - lo) / 2;
+            prefetch_range(photons, bucket, lo, mid);
+            prefetch_range(photons, bucket, mid + 1, hi);
             let p = &photons[mid];
             let axis = p.axis().min(2);
             let delta = x[axis] - p.position[axis];
@@ -264,6 +318,9 @@ pub(crate) fn locate_bucketed(
                 np.ranges.push((far.0 as u32, far.1 as u32, plane2));
             }
             (lo, hi) = near;
+        }
+        if let Some(&(a, b, _)) = np.ranges.last() {
+            prefetch_range(photons, bucket, a as usize, b as usize);
         }
         // A leaf bucket: contiguous, scanned without bounds checks (one slice).
         for (k, p) in photons[lo..hi].iter().enumerate() {

@@ -30,7 +30,11 @@ pub fn encode_rgbe(c: Vec3) -> [u8; 4] {
 /// mantissa and below 1.5 steps), each channel still within 1/128 of the largest, at the same
 /// 20 bytes.
 pub fn encode_rgbe_dithered(c: Vec3, u: f32) -> [u8; 4] {
-    let u = if u.is_finite() { u.clamp(0.0, 1.0) as f64 } else { 0.5 };
+    let u = if u.is_finite() {
+        u.clamp(0.0, 1.0) as f64
+    } else {
+        0.5
+    };
     // The decoder returns the middle of a step (m + 0.5): floor(y + u - 0.5) + 0.5 has mean y.
     // Below 1.5 steps the plain encoder is kept: a dithered 0 would decode to exactly 0, more
     // than one step off (such channels are under 1.2% of the largest one, the bias negligible).
