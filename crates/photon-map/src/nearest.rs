@@ -31,8 +31,9 @@ pub struct NearestPhotons {
     found: Vec<Photon>,
     /// Deferred far subtrees: (node, squared distance to its split plane).
     pub(crate) stack: Vec<(u32, f32)>,
-    /// Deferred far ranges of the bucketed layout: (lo, hi, plane distance squared).
-    pub(crate) ranges: Vec<(u32, u32, f32)>,
+    /// Deferred far ranges of the bucketed layout: (lo, hi, squared distance to the range's
+    /// cell, x's per-axis offsets to the cell).
+    pub(crate) ranges: Vec<(u32, u32, f32, [f32; 3])>,
 }
 
 impl NearestPhotons {
@@ -295,6 +296,8 @@ pub(crate) fn locate_bucketed(
 ) {
     let bucket = bucket.max(1);
     let (mut lo, mut hi) = (0usize, photons.len());
+    // Per axis, x's signed offset from the current range's cell (0 inside it).
+    let mut off = [0.0f32; 3];
     prefetch_range(photons, bucket, lo, hi);
     loop {
         while hi - lo > bucket {
@@ -304,7 +307,6 @@ pub(crate) fn locate_bucketed(
             let p = &photons[mid];
             let axis = p.axis().min(2);
             let delta = x[axis] - p.position[axis];
-            let plane2 = delta * delta;
             let d2 = dist2(p.position, x);
             if d2 < np.limit() {
                 np.insert(d2, mid as u32);
@@ -314,12 +316,18 @@ pub(crate) fn locate_bucketed(
             } else {
                 ((mid + 1, hi), (lo, mid))
             };
-            if plane2 < np.limit() && far.0 < far.1 {
-                np.ranges.push((far.0 as u32, far.1 as u32, plane2));
+            // The far cell's distance to x: the offsets of the cells above it on the other
+            // axes still count (Arya and Mount's incremental distance), not just this plane.
+            let mut far_off = off;
+            far_off[axis] = delta;
+            let bound2 = cell_dist2(far_off);
+            if bound2 < np.limit() && far.0 < far.1 {
+                np.ranges
+                    .push((far.0 as u32, far.1 as u32, bound2, far_off));
             }
             (lo, hi) = near;
         }
-        if let Some(&(a, b, _)) = np.ranges.last() {
+        if let Some(&(a, b, _, _)) = np.ranges.last() {
             prefetch_range(photons, bucket, a as usize, b as usize);
         }
         // A leaf bucket: contiguous, scanned without bounds checks (one slice).
@@ -332,14 +340,23 @@ pub(crate) fn locate_bucketed(
         loop {
             match np.ranges.pop() {
                 None => return,
-                Some((a, b, plane2)) if plane2 < np.limit() => {
-                    (lo, hi) = (a as usize, b as usize);
+                Some((a, b, bound2, o)) if bound2 < np.limit() => {
+                    (lo, hi, off) = (a as usize, b as usize, o);
                     break;
                 }
                 Some(_) => {}
             }
         }
     }
+}
+
+/// Squared distance to a cell from x's per-axis offsets to it. Never above [`dist2`] of any
+/// photon in the cell, rounding included: each |offset| is a difference with a split plane
+/// the photon lies beyond (float subtraction is monotonic, so |offset| <= |x - p| per axis),
+/// and the squares are summed in dist2's order. So pruning by it stays exact.
+#[inline(always)]
+fn cell_dist2(off: [f32; 3]) -> f32 {
+    off[0] * off[0] + off[1] * off[1] + off[2] * off[2]
 }
 
 /// Search of the arrival-order tree: root photon 0, `links[i]` = [left, right] (u32::MAX none).
