@@ -13,7 +13,7 @@ use obvhs::{
 
 use crate::Ray;
 use crate::geometry::Packed;
-use crate::watertight::{self, RaySpace, TriangleHit};
+use crate::watertight::{RaySpace, dispatch, intersect_axes};
 
 /// How far each triangle's box is grown, relative to the largest coordinate magnitude.
 ///
@@ -73,27 +73,28 @@ pub fn to_bvh_ray(ray: &Ray, scale: f32) -> BvhRay {
     )
 }
 
-/// The watertight test of `tri` for the traversal's ray `r` (its current t range), whose
-/// ray space is `space`.
-#[inline(always)]
-fn intersect(space: &RaySpace, tri: &Triangle, r: &BvhRay) -> Option<TriangleHit> {
-    watertight::intersect(space, tri.v0, tri.v1, tri.v2, r.tmin, r.tmax)
-}
-
 /// Closest hit: (index in `triangles`, t in world units), with `triangles` in the BVH's
 /// primitive order and coordinates times `scale`. No hit record: the benchmarks' baseline.
 #[inline]
 pub fn closest(bvh: &CwBvh, triangles: &[Packed], scale: f32, ray: &Ray) -> Option<(u32, f32)> {
     let r = to_bvh_ray(ray, scale);
     let space = RaySpace::new(r.origin, r.direction);
+    dispatch!(space, closest_axes(bvh, triangles, &space, r)).map(|(id, t)| (id, t / scale))
+}
+
+#[inline(always)]
+fn closest_axes<const KX: usize, const KY: usize, const KZ: usize>(
+    bvh: &CwBvh,
+    triangles: &[Packed],
+    space: &RaySpace,
+    r: BvhRay,
+) -> Option<(u32, f32)> {
     let mut hit = RayHit::none();
-    if bvh.ray_traverse(r, &mut hit, |r, id| {
-        intersect(&space, &triangles[id].tri, r).map_or(f32::INFINITY, |h| h.t)
-    }) {
-        Some((hit.primitive_id, hit.t / scale))
-    } else {
-        None
-    }
+    bvh.ray_traverse(r, &mut hit, |r, id| {
+        intersect_axes::<KX, KY, KZ>(space, &triangles[id].tri, r.tmin, r.tmax)
+            .map_or(f32::INFINITY, |h| h.t)
+    })
+    .then_some((hit.primitive_id, hit.t))
 }
 
 /// Whether anything is hit in (0, t_max).
@@ -101,8 +102,19 @@ pub fn closest(bvh: &CwBvh, triangles: &[Packed], scale: f32, ray: &Ray) -> Opti
 pub fn any(bvh: &CwBvh, triangles: &[Packed], scale: f32, ray: &Ray) -> bool {
     let r = to_bvh_ray(ray, scale);
     let space = RaySpace::new(r.origin, r.direction);
+    dispatch!(space, any_axes(bvh, triangles, &space, r))
+}
+
+#[inline(always)]
+fn any_axes<const KX: usize, const KY: usize, const KZ: usize>(
+    bvh: &CwBvh,
+    triangles: &[Packed],
+    space: &RaySpace,
+    r: BvhRay,
+) -> bool {
     !bvh.ray_traverse_miss(r, |r, id| {
-        intersect(&space, &triangles[id].tri, r).map_or(f32::INFINITY, |h| h.t)
+        intersect_axes::<KX, KY, KZ>(space, &triangles[id].tri, r.tmin, r.tmax)
+            .map_or(f32::INFINITY, |h| h.t)
     })
 }
 
@@ -126,10 +138,21 @@ pub fn closest_uv(
 ) -> Option<(u32, f32, Barycentric)> {
     let r = to_bvh_ray(ray, scale);
     let space = RaySpace::new(r.origin, r.direction);
+    dispatch!(space, closest_uv_axes(bvh, triangles, &space, r))
+        .map(|(id, t, b)| (id, t / scale, b))
+}
+
+#[inline(always)]
+fn closest_uv_axes<const KX: usize, const KY: usize, const KZ: usize>(
+    bvh: &CwBvh,
+    triangles: &[Packed],
+    space: &RaySpace,
+    r: BvhRay,
+) -> Option<(u32, f32, Barycentric)> {
     let mut hit = RayHit::none();
     let mut best = Barycentric::default();
     let found = bvh.ray_traverse(r, &mut hit, |r, id| {
-        match intersect(&space, &triangles[id].tri, r) {
+        match intersect_axes::<KX, KY, KZ>(space, &triangles[id].tri, r.tmin, r.tmax) {
             // The traversal keeps a candidate exactly when t < r.tmax.
             Some(h) if h.t < r.tmax => {
                 best = Barycentric { u: h.u, v: h.v };
@@ -139,5 +162,5 @@ pub fn closest_uv(
             None => f32::INFINITY,
         }
     });
-    found.then(|| (hit.primitive_id, hit.t / scale, best))
+    found.then_some((hit.primitive_id, hit.t, best))
 }

@@ -4,6 +4,7 @@ use glam::{Vec2, Vec3, Vec3A};
 use obvhs::triangle::Triangle;
 
 use crate::bvh;
+use crate::watertight::Soa;
 
 /// A world-space triangle as a loader or a test hands it over.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -48,7 +49,8 @@ pub fn check(p: &[Vec3; 3]) -> Result<Vec3, Rejected> {
 #[derive(Clone, Copy, Debug)]
 #[repr(C, align(64))]
 pub(crate) struct Packed {
-    pub tri: Triangle,
+    /// The vertices in BVH coordinates, by coordinate.
+    pub tri: Soa,
     pub material: u32,
     /// Index of the triangle in the input order (the loader's), independent of the BVH.
     pub original: u32,
@@ -142,7 +144,10 @@ impl Geometry {
                 flags |= TEXTURED;
             }
             g.triangles.push(Packed {
-                tri: tris[i as usize],
+                tri: {
+                    let t = &tris[i as usize];
+                    Soa::new(t.v0, t.v1, t.v2)
+                },
                 material: t.material,
                 original: ids[i as usize],
                 flags,

@@ -255,7 +255,7 @@ impl Scene {
         self.geometry
             .triangles
             .iter()
-            .map(move |t| [t.tri.v0, t.tri.v1, t.tri.v2].map(|v| Vec3::from(v) * unscale))
+            .map(move |t| [0, 1, 2].map(|k| Vec3::from(t.tri.vertex(k)) * unscale))
     }
 
     /// Whether anything is hit with t in (0, ray.t_max): shadow rays.
@@ -272,16 +272,17 @@ impl Scene {
         let tri = &packed.tri;
         // Back to world units: exact, the scale is a power of two.
         let unscale = 1.0 / g.scale;
+        let (t0, t1, t2) = (tri.vertex(0), tri.vertex(1), tri.vertex(2));
         let (v0, v1, v2) = (
-            Vec3::from(tri.v0) * unscale,
-            Vec3::from(tri.v1) * unscale,
-            Vec3::from(tri.v2) * unscale,
+            Vec3::from(t0) * unscale,
+            Vec3::from(t1) * unscale,
+            Vec3::from(t2) * unscale,
         );
         let (u, v) = (b.u, b.v);
         let w = 1.0 - u - v;
         let position = v0 + (v1 - v0) * u + (v2 - v0) * v;
         // Counter-clockwise, from the BVH's coordinates (the same direction as world's).
-        let face = Vec3::from((tri.v1 - tri.v0).cross(tri.v2 - tri.v0)).normalize_or(Vec3::Y);
+        let face = Vec3::from((t1 - t0).cross(t2 - t0)).normalize_or(Vec3::Y);
         let ng = if packed.flags & geometry::FLIP != 0 {
             -face
         } else {

@@ -10,16 +10,56 @@
 //! neither. Möller-Trumbore, which obvhs uses, forms two weights from different edges and the
 //! third as 1 - u - v, and a ray down a shared edge can miss both triangles.
 
-use glam::{Mat3A, Vec3A};
+use glam::{Vec3A, Vec3Swizzles};
 
-/// The per-ray part: the ray's origin and the shear that maps its direction to +z.
+/// A triangle's vertices by coordinate (lane i is vertex i), the layout the test works in: the
+/// three vertices are transformed to ray space together, one SIMD lane each.
+#[derive(Clone, Copy, Debug)]
+pub struct Soa {
+    pub xs: Vec3A,
+    pub ys: Vec3A,
+    pub zs: Vec3A,
+}
+
+impl Soa {
+    pub fn new(v0: Vec3A, v1: Vec3A, v2: Vec3A) -> Soa {
+        Soa {
+            xs: Vec3A::new(v0.x, v1.x, v2.x),
+            ys: Vec3A::new(v0.y, v1.y, v2.y),
+            zs: Vec3A::new(v0.z, v1.z, v2.z),
+        }
+    }
+
+    /// Vertex `i` (0, 1 or 2).
+    #[inline]
+    pub fn vertex(&self, i: usize) -> Vec3A {
+        Vec3A::new(self.xs[i], self.ys[i], self.zs[i])
+    }
+}
+
+/// The per-ray part: the ray's origin and the shear that maps its direction to +z, each
+/// number splatted over the three vertex lanes.
 #[derive(Clone, Copy, Debug)]
 pub struct RaySpace {
-    origin: Vec3A,
-    /// Rows: e_kx - Sx e_kz, e_ky - Sy e_kz, Sz e_kz, with kz the direction's largest
-    /// component and Sx = d_kx / d_kz, Sy = d_ky / d_kz, Sz = 1 / d_kz. The zero coefficients
-    /// add exact zeros, so each coordinate is rounded as the paper's A_kx - Sx A_kz is.
-    shear: Mat3A,
+    origin: [Vec3A; 3],
+    /// Sx = d_kx / d_kz, Sy = d_ky / d_kz, Sz = 1 / d_kz, with kz the direction's largest
+    /// component.
+    sx: Vec3A,
+    sy: Vec3A,
+    sz: Vec3A,
+    axes: Axes,
+}
+
+/// Which world axes become ray space's x, y, z: (kx, ky, kz). The traversal is compiled once
+/// per case (see [`Axes::dispatch`]), so the per-triangle test selects coordinates statically.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Axes {
+    Yzx,
+    Zyx,
+    Zxy,
+    Xzy,
+    Xyz,
+    Yxz,
 }
 
 impl RaySpace {
@@ -35,49 +75,73 @@ impl RaySpace {
         let mut kx = (kz + 1) % 3;
         let mut ky = (kx + 1) % 3;
         // Keep the winding: a negative z axis mirrors the frame, so swap x and y.
-        if direction[kz] < 0.0 {
+        let swap = direction[kz] < 0.0;
+        if swap {
             std::mem::swap(&mut kx, &mut ky);
         }
-        let (sx, sy, sz) = (
-            direction[kx] / direction[kz],
-            direction[ky] / direction[kz],
-            1.0 / direction[kz],
-        );
-        let mut rows = [[0.0f32; 3]; 3];
-        rows[0][kx] = 1.0;
-        rows[0][kz] = -sx;
-        rows[1][ky] = 1.0;
-        rows[1][kz] = -sy;
-        rows[2][kz] = sz;
+        let axes = match (kz, swap) {
+            (0, false) => Axes::Yzx,
+            (0, true) => Axes::Zyx,
+            (1, false) => Axes::Zxy,
+            (1, true) => Axes::Xzy,
+            (2, false) => Axes::Xyz,
+            _ => Axes::Yxz,
+        };
         RaySpace {
-            origin,
-            shear: Mat3A::from_cols_array_2d(&rows).transpose(),
+            origin: [
+                Vec3A::splat(origin.x),
+                Vec3A::splat(origin.y),
+                Vec3A::splat(origin.z),
+            ],
+            sx: Vec3A::splat(direction[kx] / direction[kz]),
+            sy: Vec3A::splat(direction[ky] / direction[kz]),
+            sz: Vec3A::splat(1.0 / direction[kz]),
+            axes,
         }
     }
 
-    /// A vertex in ray space: the ray is the +z axis, z the distance along it.
-    #[inline(always)]
-    fn vertex(&self, v: Vec3A) -> Vec3A {
-        self.shear * (v - self.origin)
+    pub fn axes(&self) -> Axes {
+        self.axes
     }
 }
 
-/// The edge function of the ray-space vertices p, q at the origin: twice the signed area of
-/// (origin, p, q) seen along the ray. Exactly 0 in f32 (a ray through the edge, or roundoff)
-/// is decided in f64, where the products of f32s and so the sign are exact.
-#[inline(always)]
-fn edge(p: Vec3A, q: Vec3A) -> f32 {
-    let e = p.x * q.y - p.y * q.x;
-    if e != 0.0 {
-        return e;
+/// Calls `$f::<KX, KY, KZ>($args)` for the axes of `$space`.
+macro_rules! dispatch {
+    ($space:expr, $f:ident ( $($arg:expr),* )) => {
+        match $space.axes() {
+            $crate::watertight::Axes::Yzx => $f::<1, 2, 0>($($arg),*),
+            $crate::watertight::Axes::Zyx => $f::<2, 1, 0>($($arg),*),
+            $crate::watertight::Axes::Zxy => $f::<2, 0, 1>($($arg),*),
+            $crate::watertight::Axes::Xzy => $f::<0, 2, 1>($($arg),*),
+            $crate::watertight::Axes::Xyz => $f::<0, 1, 2>($($arg),*),
+            $crate::watertight::Axes::Yxz => $f::<1, 0, 2>($($arg),*),
+        }
+    };
+}
+pub(crate) use dispatch;
+
+/// The edge functions at lanes that came out exactly 0 in f32 (a ray through the edge, or
+/// roundoff), decided in f64, where the products of f32s and so the sign are exact. Rare:
+/// out of line.
+#[cold]
+#[inline(never)]
+fn exact_edges(x: Vec3A, y: Vec3A, w: Vec3A) -> Vec3A {
+    // Lane i is the edge opposite vertex i: (c, b), (a, c), (b, a).
+    let mut out = w;
+    for (i, (p, q)) in [(2, 1), (0, 2), (1, 0)].into_iter().enumerate() {
+        if w[i] != 0.0 {
+            continue;
+        }
+        let e = x[p] as f64 * y[q] as f64 - y[p] as f64 * x[q] as f64;
+        let f = e as f32;
+        out[i] = if f == 0.0 && e != 0.0 {
+            // Underflowed in f32: keep the sign with the smallest magnitude there is.
+            f32::from_bits(1).copysign(e.signum() as f32)
+        } else {
+            f
+        };
     }
-    let e = p.x as f64 * q.y as f64 - p.y as f64 * q.x as f64;
-    let f = e as f32;
-    if f == 0.0 && e != 0.0 {
-        // Underflowed in f32: keep the sign with the smallest magnitude there is.
-        return f32::from_bits(1).copysign(e.signum() as f32);
-    }
-    f
+    out
 }
 
 /// A hit: distance along the (unit) direction and the weights of the second and third vertex.
@@ -88,8 +152,59 @@ pub struct TriangleHit {
     pub v: f32,
 }
 
-/// The ray against triangle (v0, v1, v2), both faces; a hit with t in [t_min, t_max].
+/// The ray against `tri`, both faces; a hit with t in [t_min, t_max]. `KX, KY, KZ` must be
+/// `ray.axes()`.
 #[inline(always)]
+pub fn intersect_axes<const KX: usize, const KY: usize, const KZ: usize>(
+    ray: &RaySpace,
+    tri: &Soa,
+    t_min: f32,
+    t_max: f32,
+) -> Option<TriangleHit> {
+    let rel = |k: usize| match k {
+        0 => tri.xs - ray.origin[0],
+        1 => tri.ys - ray.origin[1],
+        _ => tri.zs - ray.origin[2],
+    };
+    // Ray space, all three vertices at once: A_kx - Sx A_kz, A_ky - Sy A_kz, Sz A_kz, rounded
+    // as the paper's; every vertex by the same operations whichever triangle it is in.
+    let kz = rel(KZ);
+    let x = rel(KX) - ray.sx * kz;
+    let y = rel(KY) - ray.sy * kz;
+    let z = ray.sz * kz;
+    // Lane i: the edge function of the edge opposite vertex i at the origin, twice the signed
+    // area seen along the ray, i.e. vertex i's weight times the determinant: p.x q.y - p.y q.x
+    // for (p, q) = (c, b), (a, c), (b, a). Swapping p and q negates it exactly (round to
+    // nearest is symmetric), so triangles sharing an edge see the ray on consistent sides.
+    let mut w = x.zxy() * y.yzx() - y.zxy() * x.yzx();
+    if w.cmpeq(Vec3A::ZERO).any() {
+        w = exact_edges(x, y, w);
+    }
+    // Inside when no two weights have strictly opposite signs: zeros (the ray through an edge
+    // or a vertex) count as inside, so of two triangles sharing an edge at least one is hit.
+    if w.cmplt(Vec3A::ZERO).any() & w.cmpgt(Vec3A::ZERO).any() {
+        return None;
+    }
+    let det = w.x + w.y + w.z;
+    if det == 0.0 {
+        // The ray lies in the triangle's plane.
+        return None;
+    }
+    let inv_det = 1.0 / det;
+    let t = (w.x * z.x + w.y * z.y + w.z * z.z) * inv_det;
+    // Written so that NaN misses.
+    if !(t >= t_min && t <= t_max) {
+        return None;
+    }
+    Some(TriangleHit {
+        t,
+        u: w.y * inv_det,
+        v: w.z * inv_det,
+    })
+}
+
+/// [`intersect_axes`] for triangle (v0, v1, v2), choosing the axes at run time (tests).
+#[cfg(test)]
 pub fn intersect(
     ray: &RaySpace,
     v0: Vec3A,
@@ -98,32 +213,8 @@ pub fn intersect(
     t_min: f32,
     t_max: f32,
 ) -> Option<TriangleHit> {
-    let (a, b, c) = (ray.vertex(v0), ray.vertex(v1), ray.vertex(v2));
-    // Each edge function is the weight of the opposite vertex (times the determinant).
-    let w0 = edge(c, b);
-    let w1 = edge(a, c);
-    let w2 = edge(b, a);
-    // Inside when no two weights have strictly opposite signs: zeros (the ray through an edge
-    // or a vertex) count as inside, so of two triangles sharing an edge at least one is hit.
-    if (w0 < 0.0 || w1 < 0.0 || w2 < 0.0) && (w0 > 0.0 || w1 > 0.0 || w2 > 0.0) {
-        return None;
-    }
-    let det = w0 + w1 + w2;
-    if det == 0.0 {
-        // The ray lies in the triangle's plane.
-        return None;
-    }
-    let inv_det = 1.0 / det;
-    let t = (w0 * a.z + w1 * b.z + w2 * c.z) * inv_det;
-    // Written so that NaN misses.
-    if !(t >= t_min && t <= t_max) {
-        return None;
-    }
-    Some(TriangleHit {
-        t,
-        u: w1 * inv_det,
-        v: w2 * inv_det,
-    })
+    let tri = Soa::new(v0, v1, v2);
+    dispatch!(ray, intersect_axes(ray, &tri, t_min, t_max))
 }
 
 #[cfg(test)]
