@@ -5,7 +5,8 @@
 //! boxes, where the scene uses the watertight test on slightly padded boxes: (b) includes that
 //! cost, (a) does not). 1 and 2 threads.
 //!
-//! `cargo bench -p scene --bench raycast` (add `-- --quick` for fewer rays and rounds).
+//! `cargo bench -p scene --bench raycast` (add `-- --quick` for fewer rays and rounds,
+//! `-- --rounds N` for more, `-- --one-thread` for the single-thread rows only).
 
 use std::path::Path;
 use std::time::{Duration, Instant};
@@ -185,8 +186,21 @@ fn heightfield(cells: usize) -> Scene {
 }
 
 fn main() {
-    let quick = std::env::args().any(|a| a == "--quick");
-    let (n, rounds) = if quick { (100_000, 3) } else { (300_000, 7) };
+    let args: Vec<String> = std::env::args().collect();
+    let quick = args.iter().any(|a| a == "--quick");
+    let (n, mut rounds) = if quick { (100_000, 3) } else { (300_000, 7) };
+    // More rounds make the best time steadier on a busy machine.
+    if let Some(r) = args.iter().position(|a| a == "--rounds") {
+        rounds = args
+            .get(r + 1)
+            .and_then(|s| s.parse().ok())
+            .expect("--rounds N");
+    }
+    let thread_counts: &[usize] = if args.iter().any(|a| a == "--one-thread") {
+        &[1]
+    } else {
+        &[1, 2]
+    };
     let scenes_dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenes");
     let mut scenes: Vec<(String, Scene)> = Vec::new();
     for name in ["ring", "sphere"] {
@@ -217,7 +231,7 @@ fn main() {
         let positions: Vec<[Vec3; 3]> = s.triangle_positions().collect();
         let raw = Raw::new(&positions);
         let rays = rays(s, n);
-        for threads in [1, 2] {
+        for &threads in thread_counts {
             let scene_layer = |r: &Ray| s.intersect(r).map_or(0.0, |h| h.t);
             let scene_raw = |r: &Ray| s.intersect_raw(r).map_or(0.0, |h| h.1);
             let obvhs_raw = |r: &Ray| raw.closest(r);

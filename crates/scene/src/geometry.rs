@@ -3,8 +3,8 @@
 use glam::{Vec2, Vec3, Vec3A};
 use obvhs::triangle::Triangle;
 
-use crate::bvh;
 use crate::watertight::Soa;
+use crate::{bvh, offset};
 
 /// A world-space triangle as a loader or a test hands it over.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -49,19 +49,20 @@ pub fn check(p: &[Vec3; 3]) -> Result<Vec3, Rejected> {
 #[derive(Clone, Copy, Debug)]
 #[repr(C, align(64))]
 pub(crate) struct Packed {
-    /// The vertices in BVH coordinates, by coordinate.
+    /// The vertices in BVH coordinates, by coordinate, with the unit geometric normal on the
+    /// front side (see [`crate::Hit::geometric_normal`]).
     pub tri: Soa,
+    /// The hit position's error bound in world units ([`crate::offset::position_error`]).
+    pub error: f32,
     pub material: u32,
     /// Index of the triangle in the input order (the loader's), independent of the BVH.
     pub original: u32,
-    /// FLIP: the front (the side the shading normals point to) is against the
-    /// counter-clockwise winding. SMOOTH: `Geometry::shading` holds its vertex normals.
+    /// SMOOTH: `Geometry::shading` holds its vertex normals.
     /// TEXTURED: `Geometry::uvs` holds the texture coordinates its material's base-colour
     /// texture reads.
     pub flags: u32,
 }
 
-pub(crate) const FLIP: u32 = 1;
 pub(crate) const SMOOTH: u32 = 2;
 pub(crate) const TEXTURED: u32 = 4;
 
@@ -71,6 +72,8 @@ pub struct Geometry {
     /// In BVH coordinates: world times `scale` (see [`bvh::normalising_scale`]).
     pub(crate) triangles: Vec<Packed>,
     pub(crate) scale: f32,
+    /// 1 / `scale` (exact: a power of two).
+    pub(crate) unscale: f32,
     /// Unit shading normals per triangle; empty when no triangle has any.
     pub(crate) shading: Vec<[Vec3; 3]>,
     /// Empty when no triangle has vertex colours.
@@ -118,6 +121,7 @@ impl Geometry {
         let mut g = Geometry {
             triangles: Vec::with_capacity(order.len()),
             scale,
+            unscale: 1.0 / scale,
             shading: Vec::new(),
             colors: Vec::new(),
             uvs: Vec::new(),
@@ -131,7 +135,7 @@ impl Geometry {
                 .normals
                 .is_some_and(|n| face.dot(n[0] + n[1] + n[2]) < 0.0);
             let ng = if flip { -face } else { face };
-            let mut flags = if flip { FLIP } else { 0 };
+            let mut flags = 0;
             // Vertex normals all equal to the face normal (a flat quad's) need no interpolation.
             let flat = t
                 .normals
@@ -139,15 +143,19 @@ impl Geometry {
             if !flat {
                 flags |= SMOOTH;
             }
+            let bt = &tris[i as usize];
             let uv = uvs.get(i as usize).copied().flatten();
             if uv.is_some() {
                 flags |= TEXTURED;
             }
             g.triangles.push(Packed {
                 tri: {
-                    let t = &tris[i as usize];
-                    Soa::new(t.v0, t.v1, t.v2)
+                    // The face normal as the hit record had it: from BVH coordinates.
+                    let face =
+                        Vec3::from((bt.v1 - bt.v0).cross(bt.v2 - bt.v0)).normalize_or(Vec3::Y);
+                    Soa::new(bt.v0, bt.v1, bt.v2, if flip { -face } else { face })
                 },
+                error: offset::position_error(p[0], p[1], p[2]),
                 material: t.material,
                 original: ids[i as usize],
                 flags,

@@ -251,7 +251,7 @@ impl Scene {
 
     /// The triangles' world positions, in the scene's internal (BVH) order.
     pub fn triangle_positions(&self) -> impl Iterator<Item = [Vec3; 3]> + '_ {
-        let unscale = 1.0 / self.geometry.scale;
+        let unscale = self.geometry.unscale;
         self.geometry
             .triangles
             .iter()
@@ -270,24 +270,12 @@ impl Scene {
         let i = id as usize;
         let packed = &g.triangles[i];
         let tri = &packed.tri;
-        // Back to world units: exact, the scale is a power of two.
-        let unscale = 1.0 / g.scale;
-        let (t0, t1, t2) = (tri.vertex(0), tri.vertex(1), tri.vertex(2));
-        let (v0, v1, v2) = (
-            Vec3::from(t0) * unscale,
-            Vec3::from(t1) * unscale,
-            Vec3::from(t2) * unscale,
-        );
         let (u, v) = (b.u, b.v);
         let w = 1.0 - u - v;
-        let position = v0 + (v1 - v0) * u + (v2 - v0) * v;
-        // Counter-clockwise, from the BVH's coordinates (the same direction as world's).
-        let face = Vec3::from((t1 - t0).cross(t2 - t0)).normalize_or(Vec3::Y);
-        let ng = if packed.flags & geometry::FLIP != 0 {
-            -face
-        } else {
-            face
-        };
+        // In BVH coordinates, then back to world units: exact, the scale is a power of two.
+        let (t0, t1, t2) = (tri.vertex(0), tri.vertex(1), tri.vertex(2));
+        let position = Vec3::from(t0 + (t1 - t0) * u + (t2 - t0) * v) * g.unscale;
+        let ng = tri.extra();
         let shading_normal = if packed.flags & geometry::SMOOTH != 0 {
             let n = &g.shading[i];
             (n[0] * w + n[1] * u + n[2] * v).normalize_or(ng)
@@ -310,7 +298,7 @@ impl Scene {
             primitive: packed.original,
             material: packed.material,
             color,
-            error: offset::position_error(v0, v1, v2),
+            error: packed.error,
         }
     }
 

@@ -10,23 +10,25 @@
 //! neither. Möller-Trumbore, which obvhs uses, forms two weights from different edges and the
 //! third as 1 - u - v, and a ray down a shared edge can miss both triangles.
 
-use glam::{Vec3A, Vec3Swizzles};
+use glam::{Vec3, Vec3A, Vec3Swizzles, Vec4};
 
-/// A triangle's vertices by coordinate (lane i is vertex i), the layout the test works in: the
-/// three vertices are transformed to ray space together, one SIMD lane each.
+/// A triangle's vertices by coordinate (lanes 0 to 2 are vertices 0 to 2), the layout the test
+/// works in: the three vertices are transformed to ray space together, one SIMD lane each.
+/// The fourth lanes carry a vector of the caller's (the test ignores them), so the whole
+/// triangle record fits one cache line.
 #[derive(Clone, Copy, Debug)]
 pub struct Soa {
-    pub xs: Vec3A,
-    pub ys: Vec3A,
-    pub zs: Vec3A,
+    xs: Vec4,
+    ys: Vec4,
+    zs: Vec4,
 }
 
 impl Soa {
-    pub fn new(v0: Vec3A, v1: Vec3A, v2: Vec3A) -> Soa {
+    pub fn new(v0: Vec3A, v1: Vec3A, v2: Vec3A, extra: Vec3) -> Soa {
         Soa {
-            xs: Vec3A::new(v0.x, v1.x, v2.x),
-            ys: Vec3A::new(v0.y, v1.y, v2.y),
-            zs: Vec3A::new(v0.z, v1.z, v2.z),
+            xs: Vec4::new(v0.x, v1.x, v2.x, extra.x),
+            ys: Vec4::new(v0.y, v1.y, v2.y, extra.y),
+            zs: Vec4::new(v0.z, v1.z, v2.z, extra.z),
         }
     }
 
@@ -34,6 +36,12 @@ impl Soa {
     #[inline]
     pub fn vertex(&self, i: usize) -> Vec3A {
         Vec3A::new(self.xs[i], self.ys[i], self.zs[i])
+    }
+
+    /// The vector given to [`Soa::new`].
+    #[inline]
+    pub fn extra(&self) -> Vec3 {
+        Vec3::new(self.xs.w, self.ys.w, self.zs.w)
     }
 }
 
@@ -62,41 +70,46 @@ pub enum Axes {
     Yxz,
 }
 
+/// (kx, ky, kz) of each [`Axes`], in declaration order: kz = index / 2, swapped when odd.
+const AXES: [(usize, usize, usize); 6] = [
+    (1, 2, 0),
+    (2, 1, 0),
+    (2, 0, 1),
+    (0, 2, 1),
+    (0, 1, 2),
+    (1, 0, 2),
+];
+
 impl RaySpace {
+    /// Branch-free up to the division: random directions would mispredict the choice of axes.
     pub fn new(origin: Vec3A, direction: Vec3A) -> RaySpace {
         let a = direction.abs();
-        let kz = if a.x > a.y {
-            if a.x > a.z { 0 } else { 2 }
-        } else if a.y > a.z {
-            1
-        } else {
-            2
-        };
-        let mut kx = (kz + 1) % 3;
-        let mut ky = (kx + 1) % 3;
+        // kz: the largest component, the first of equals except that z wins ties with x.
+        let x_max = (a.x > a.y) & (a.x > a.z);
+        let y_max = !x_max & (a.y > a.z);
+        let kz = 2 - 2 * x_max as usize - y_max as usize;
+        let d = direction.to_array();
         // Keep the winding: a negative z axis mirrors the frame, so swap x and y.
-        let swap = direction[kz] < 0.0;
-        if swap {
-            std::mem::swap(&mut kx, &mut ky);
-        }
-        let axes = match (kz, swap) {
-            (0, false) => Axes::Yzx,
-            (0, true) => Axes::Zyx,
-            (1, false) => Axes::Zxy,
-            (1, true) => Axes::Xzy,
-            (2, false) => Axes::Xyz,
-            _ => Axes::Yxz,
-        };
+        let swap = d[kz] < 0.0;
+        let index = 2 * kz + swap as usize;
+        let (kx, ky, _) = AXES[index];
         RaySpace {
             origin: [
                 Vec3A::splat(origin.x),
                 Vec3A::splat(origin.y),
                 Vec3A::splat(origin.z),
             ],
-            sx: Vec3A::splat(direction[kx] / direction[kz]),
-            sy: Vec3A::splat(direction[ky] / direction[kz]),
-            sz: Vec3A::splat(1.0 / direction[kz]),
-            axes,
+            sx: Vec3A::splat(d[kx] / d[kz]),
+            sy: Vec3A::splat(d[ky] / d[kz]),
+            sz: Vec3A::splat(1.0 / d[kz]),
+            axes: [
+                Axes::Yzx,
+                Axes::Zyx,
+                Axes::Zxy,
+                Axes::Xzy,
+                Axes::Xyz,
+                Axes::Yxz,
+            ][index],
         }
     }
 
@@ -162,9 +175,9 @@ pub fn intersect_axes<const KX: usize, const KY: usize, const KZ: usize>(
     t_max: f32,
 ) -> Option<TriangleHit> {
     let rel = |k: usize| match k {
-        0 => tri.xs - ray.origin[0],
-        1 => tri.ys - ray.origin[1],
-        _ => tri.zs - ray.origin[2],
+        0 => Vec3A::from_vec4(tri.xs) - ray.origin[0],
+        1 => Vec3A::from_vec4(tri.ys) - ray.origin[1],
+        _ => Vec3A::from_vec4(tri.zs) - ray.origin[2],
     };
     // Ray space, all three vertices at once: A_kx - Sx A_kz, A_ky - Sy A_kz, Sz A_kz, rounded
     // as the paper's; every vertex by the same operations whichever triangle it is in.
@@ -213,7 +226,7 @@ pub fn intersect(
     t_min: f32,
     t_max: f32,
 ) -> Option<TriangleHit> {
-    let tri = Soa::new(v0, v1, v2);
+    let tri = Soa::new(v0, v1, v2, Vec3::ZERO);
     dispatch!(ray, intersect_axes(ray, &tri, t_min, t_max))
 }
 
@@ -281,6 +294,37 @@ mod tests {
             assert!(intersect(&s, v[0], v[1], v[2], 0.0, h.t * 0.999).is_none());
         }
         assert!(tested > 1500, "{tested}");
+    }
+
+    /// The branch-free choice of axes is the paper's: kz the largest magnitude, kx and ky
+    /// the next two cyclically, swapped for a negative kz; ties and zeros included.
+    #[test]
+    fn axes_are_the_largest_component_and_keep_the_winding() {
+        let mut rng = Rng(3);
+        let mut dirs: Vec<Vec3> = (0..2000).map(|_| rng.cube()).collect();
+        for x in [-1.0f32, -0.0, 0.0, 1.0] {
+            for y in [-1.0f32, -0.0, 0.0, 1.0] {
+                for z in [-1.0f32, -0.0, 0.0, 1.0, 0.5] {
+                    dirs.push(Vec3::new(x, y, z));
+                }
+            }
+        }
+        for d in dirs {
+            let a = d.abs();
+            let kz = if a.x > a.y {
+                if a.x > a.z { 0 } else { 2 }
+            } else if a.y > a.z {
+                1
+            } else {
+                2
+            };
+            let (mut kx, mut ky) = ((kz + 1) % 3, (kz + 2) % 3);
+            if d[kz] < 0.0 {
+                std::mem::swap(&mut kx, &mut ky);
+            }
+            let s = RaySpace::new(Vec3A::ZERO, d.into());
+            assert_eq!(AXES[s.axes() as usize], (kx, ky, kz), "{d}");
+        }
     }
 
     #[test]
