@@ -13,7 +13,7 @@ use obvhs::{
 
 use crate::Ray;
 use crate::geometry::Packed;
-use crate::watertight::{RaySpace, dispatch, intersect_axes};
+use crate::watertight::{RaySpace, intersect_soa};
 
 /// How far each triangle's box is grown, relative to the largest coordinate magnitude.
 ///
@@ -79,11 +79,11 @@ pub fn to_bvh_ray(ray: &Ray, scale: f32) -> BvhRay {
 pub fn closest(bvh: &CwBvh, triangles: &[Packed], scale: f32, ray: &Ray) -> Option<(u32, f32)> {
     let r = to_bvh_ray(ray, scale);
     let space = RaySpace::new(r.origin, r.direction);
-    dispatch!(space, closest_axes(bvh, triangles, &space, r)).map(|(id, t)| (id, t / scale))
+    closest_in(bvh, triangles, &space, r).map(|(id, t)| (id, t / scale))
 }
 
 #[inline(always)]
-fn closest_axes<const KX: usize, const KY: usize, const KZ: usize>(
+fn closest_in(
     bvh: &CwBvh,
     triangles: &[Packed],
     space: &RaySpace,
@@ -91,8 +91,7 @@ fn closest_axes<const KX: usize, const KY: usize, const KZ: usize>(
 ) -> Option<(u32, f32)> {
     let mut hit = RayHit::none();
     bvh.ray_traverse(r, &mut hit, |r, id| {
-        intersect_axes::<KX, KY, KZ>(space, &triangles[id].tri, r.tmin, r.tmax)
-            .map_or(f32::INFINITY, |h| h.t)
+        intersect_soa(space, &triangles[id].tri, r.tmin, r.tmax).map_or(f32::INFINITY, |h| h.t)
     })
     .then_some((hit.primitive_id, hit.t))
 }
@@ -102,19 +101,13 @@ fn closest_axes<const KX: usize, const KY: usize, const KZ: usize>(
 pub fn any(bvh: &CwBvh, triangles: &[Packed], scale: f32, ray: &Ray) -> bool {
     let r = to_bvh_ray(ray, scale);
     let space = RaySpace::new(r.origin, r.direction);
-    dispatch!(space, any_axes(bvh, triangles, &space, r))
+    any_in(bvh, triangles, &space, r)
 }
 
 #[inline(always)]
-fn any_axes<const KX: usize, const KY: usize, const KZ: usize>(
-    bvh: &CwBvh,
-    triangles: &[Packed],
-    space: &RaySpace,
-    r: BvhRay,
-) -> bool {
+fn any_in(bvh: &CwBvh, triangles: &[Packed], space: &RaySpace, r: BvhRay) -> bool {
     !bvh.ray_traverse_miss(r, |r, id| {
-        intersect_axes::<KX, KY, KZ>(space, &triangles[id].tri, r.tmin, r.tmax)
-            .map_or(f32::INFINITY, |h| h.t)
+        intersect_soa(space, &triangles[id].tri, r.tmin, r.tmax).map_or(f32::INFINITY, |h| h.t)
     })
 }
 
@@ -138,12 +131,11 @@ pub fn closest_uv(
 ) -> Option<(u32, f32, Barycentric)> {
     let r = to_bvh_ray(ray, scale);
     let space = RaySpace::new(r.origin, r.direction);
-    dispatch!(space, closest_uv_axes(bvh, triangles, &space, r))
-        .map(|(id, t, b)| (id, t / scale, b))
+    closest_uv_in(bvh, triangles, &space, r).map(|(id, t, b)| (id, t / scale, b))
 }
 
 #[inline(always)]
-fn closest_uv_axes<const KX: usize, const KY: usize, const KZ: usize>(
+fn closest_uv_in(
     bvh: &CwBvh,
     triangles: &[Packed],
     space: &RaySpace,
@@ -152,7 +144,7 @@ fn closest_uv_axes<const KX: usize, const KY: usize, const KZ: usize>(
     let mut hit = RayHit::none();
     let mut best = Barycentric::default();
     let found = bvh.ray_traverse(r, &mut hit, |r, id| {
-        match intersect_axes::<KX, KY, KZ>(space, &triangles[id].tri, r.tmin, r.tmax) {
+        match intersect_soa(space, &triangles[id].tri, r.tmin, r.tmax) {
             // The traversal keeps a candidate exactly when t < r.tmax.
             Some(h) if h.t < r.tmax => {
                 best = Barycentric { u: h.u, v: h.v };

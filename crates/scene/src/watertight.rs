@@ -50,27 +50,18 @@ impl Soa {
 #[derive(Clone, Copy, Debug)]
 pub struct RaySpace {
     origin: [Vec3A; 3],
-    /// Sx = d_kx / d_kz, Sy = d_ky / d_kz, Sz = 1 / d_kz, with kz the direction's largest
-    /// component.
-    sx: Vec3A,
-    sy: Vec3A,
-    sz: Vec3A,
-    axes: Axes,
+    /// Rows: e_kx - Sx e_kz, e_ky - Sy e_kz, Sz e_kz, with kz the direction's largest
+    /// component and Sx = d_kx / d_kz, Sy = d_ky / d_kz, Sz = 1 / d_kz. The zero coefficients
+    /// add exact zeros, so each coordinate is rounded as the paper's A_kx - Sx A_kz is; and
+    /// the choice of axes is data, not code: random directions would mispredict it.
+    shear: [[Vec3A; 3]; 3],
+    /// Index into [`AXES`].
+    #[cfg(test)]
+    axes: usize,
 }
 
-/// Which world axes become ray space's x, y, z: (kx, ky, kz). The traversal is compiled once
-/// per case (see [`Axes::dispatch`]), so the per-triangle test selects coordinates statically.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum Axes {
-    Yzx,
-    Zyx,
-    Zxy,
-    Xzy,
-    Xyz,
-    Yxz,
-}
-
-/// (kx, ky, kz) of each [`Axes`], in declaration order: kz = index / 2, swapped when odd.
+/// (kx, ky, kz) for index 2 kz + (d_kz < 0): kx, ky the next axes cyclically, swapped for a
+/// negative kz.
 const AXES: [(usize, usize, usize); 6] = [
     (1, 2, 0),
     (2, 1, 0),
@@ -81,7 +72,7 @@ const AXES: [(usize, usize, usize); 6] = [
 ];
 
 impl RaySpace {
-    /// Branch-free up to the division: random directions would mispredict the choice of axes.
+    /// Branch-free up to the divisions.
     pub fn new(origin: Vec3A, direction: Vec3A) -> RaySpace {
         let a = direction.abs();
         // kz: the largest component, the first of equals except that z wins ties with x.
@@ -90,48 +81,27 @@ impl RaySpace {
         let kz = 2 - 2 * x_max as usize - y_max as usize;
         let d = direction.to_array();
         // Keep the winding: a negative z axis mirrors the frame, so swap x and y.
-        let swap = d[kz] < 0.0;
-        let index = 2 * kz + swap as usize;
+        let index = 2 * kz + (d[kz] < 0.0) as usize;
         let (kx, ky, _) = AXES[index];
+        let (sx, sy, sz) = (d[kx] / d[kz], d[ky] / d[kz], 1.0 / d[kz]);
+        let mut rows = [[0.0f32; 3]; 3];
+        rows[0][kx] = 1.0;
+        rows[0][kz] = -sx;
+        rows[1][ky] = 1.0;
+        rows[1][kz] = -sy;
+        rows[2][kz] = sz;
         RaySpace {
             origin: [
                 Vec3A::splat(origin.x),
                 Vec3A::splat(origin.y),
                 Vec3A::splat(origin.z),
             ],
-            sx: Vec3A::splat(d[kx] / d[kz]),
-            sy: Vec3A::splat(d[ky] / d[kz]),
-            sz: Vec3A::splat(1.0 / d[kz]),
-            axes: [
-                Axes::Yzx,
-                Axes::Zyx,
-                Axes::Zxy,
-                Axes::Xzy,
-                Axes::Xyz,
-                Axes::Yxz,
-            ][index],
+            shear: rows.map(|r| r.map(Vec3A::splat)),
+            #[cfg(test)]
+            axes: index,
         }
     }
-
-    pub fn axes(&self) -> Axes {
-        self.axes
-    }
 }
-
-/// Calls `$f::<KX, KY, KZ>($args)` for the axes of `$space`.
-macro_rules! dispatch {
-    ($space:expr, $f:ident ( $($arg:expr),* )) => {
-        match $space.axes() {
-            $crate::watertight::Axes::Yzx => $f::<1, 2, 0>($($arg),*),
-            $crate::watertight::Axes::Zyx => $f::<2, 1, 0>($($arg),*),
-            $crate::watertight::Axes::Zxy => $f::<2, 0, 1>($($arg),*),
-            $crate::watertight::Axes::Xzy => $f::<0, 2, 1>($($arg),*),
-            $crate::watertight::Axes::Xyz => $f::<0, 1, 2>($($arg),*),
-            $crate::watertight::Axes::Yxz => $f::<1, 0, 2>($($arg),*),
-        }
-    };
-}
-pub(crate) use dispatch;
 
 /// The edge functions at lanes that came out exactly 0 in f32 (a ray through the edge, or
 /// roundoff), decided in f64, where the products of f32s and so the sign are exact. Rare:
@@ -165,26 +135,20 @@ pub struct TriangleHit {
     pub v: f32,
 }
 
-/// The ray against `tri`, both faces; a hit with t in [t_min, t_max]. `KX, KY, KZ` must be
-/// `ray.axes()`.
+/// The ray against `tri`, both faces; a hit with t in [t_min, t_max].
 #[inline(always)]
-pub fn intersect_axes<const KX: usize, const KY: usize, const KZ: usize>(
-    ray: &RaySpace,
-    tri: &Soa,
-    t_min: f32,
-    t_max: f32,
-) -> Option<TriangleHit> {
-    let rel = |k: usize| match k {
-        0 => Vec3A::from_vec4(tri.xs) - ray.origin[0],
-        1 => Vec3A::from_vec4(tri.ys) - ray.origin[1],
-        _ => Vec3A::from_vec4(tri.zs) - ray.origin[2],
-    };
+pub fn intersect_soa(ray: &RaySpace, tri: &Soa, t_min: f32, t_max: f32) -> Option<TriangleHit> {
+    let rel = [
+        Vec3A::from_vec4(tri.xs) - ray.origin[0],
+        Vec3A::from_vec4(tri.ys) - ray.origin[1],
+        Vec3A::from_vec4(tri.zs) - ray.origin[2],
+    ];
     // Ray space, all three vertices at once: A_kx - Sx A_kz, A_ky - Sy A_kz, Sz A_kz, rounded
     // as the paper's; every vertex by the same operations whichever triangle it is in.
-    let kz = rel(KZ);
-    let x = rel(KX) - ray.sx * kz;
-    let y = rel(KY) - ray.sy * kz;
-    let z = ray.sz * kz;
+    let row = |r: &[Vec3A; 3]| rel[0] * r[0] + rel[1] * r[1] + rel[2] * r[2];
+    let x = row(&ray.shear[0]);
+    let y = row(&ray.shear[1]);
+    let z = row(&ray.shear[2]);
     // Lane i: the edge function of the edge opposite vertex i at the origin, twice the signed
     // area seen along the ray, i.e. vertex i's weight times the determinant: p.x q.y - p.y q.x
     // for (p, q) = (c, b), (a, c), (b, a). Swapping p and q negates it exactly (round to
@@ -216,7 +180,7 @@ pub fn intersect_axes<const KX: usize, const KY: usize, const KZ: usize>(
     })
 }
 
-/// [`intersect_axes`] for triangle (v0, v1, v2), choosing the axes at run time (tests).
+/// [`intersect_soa`] for triangle (v0, v1, v2).
 #[cfg(test)]
 pub fn intersect(
     ray: &RaySpace,
@@ -226,8 +190,7 @@ pub fn intersect(
     t_min: f32,
     t_max: f32,
 ) -> Option<TriangleHit> {
-    let tri = Soa::new(v0, v1, v2, Vec3::ZERO);
-    dispatch!(ray, intersect_axes(ray, &tri, t_min, t_max))
+    intersect_soa(ray, &Soa::new(v0, v1, v2, Vec3::ZERO), t_min, t_max)
 }
 
 #[cfg(test)]
@@ -323,7 +286,7 @@ mod tests {
                 std::mem::swap(&mut kx, &mut ky);
             }
             let s = RaySpace::new(Vec3A::ZERO, d.into());
-            assert_eq!(AXES[s.axes() as usize], (kx, ky, kz), "{d}");
+            assert_eq!(AXES[s.axes], (kx, ky, kz), "{d}");
         }
     }
 
