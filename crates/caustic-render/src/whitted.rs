@@ -10,7 +10,8 @@
 
 use glam::Vec3;
 use photon_map::{NearestPhotons, PhotonMap};
-use scene::{Hit, Interface, Material, Medium, MediumStack, Ray, Scene};
+use scene::specular::{self, facing};
+use scene::{Branch, Hit, Material, MediumStack, Ray, Scattering, Scene};
 
 use crate::estimate::{EstimateSettings, radiance_estimate};
 use crate::film::Sample;
@@ -73,6 +74,8 @@ impl<'a> CausticMap<'a> {
 pub struct ThreadState {
     pub nearest: NearestPhotons,
     pub counters: Counters,
+    /// The eye path's specular branches still to follow.
+    pending: Vec<(Ray, Path)>,
 }
 
 impl ThreadState {
@@ -80,6 +83,7 @@ impl ThreadState {
         ThreadState {
             nearest: NearestPhotons::new(nearest.max(1)),
             counters: Counters::default(),
+            pending: Vec::new(),
         }
     }
 }
@@ -92,7 +96,9 @@ pub struct Whitted<'a> {
 }
 
 impl Whitted<'_> {
-    /// The radiance of one eye ray, split by layer.
+    /// The radiance of one eye ray, split by layer. The specular tree (both Fresnel branches
+    /// at glass) is followed depth first, reflection before refraction, from a stack in
+    /// `st`, not by recursion: a deep `max_depth` cannot overflow the machine's stack.
     pub fn radiance(&self, ray: &Ray, st: &mut ThreadState) -> Sample {
         st.counters.eye_rays += 1;
         let mut out = Sample::default();
@@ -102,110 +108,73 @@ impl Whitted<'_> {
             bounced: false,
             media: MediumStack::new(),
         };
-        self.trace(ray, path, st, &mut out);
+        let mut pending = std::mem::take(&mut st.pending);
+        pending.clear();
+        pending.push((*ray, path));
+        while let Some((ray, path)) = pending.pop() {
+            self.segment(&ray, path, st, &mut out, &mut pending);
+        }
+        st.pending = pending;
         out
     }
 
-    fn trace(&self, ray: &Ray, mut path: Path, st: &mut ThreadState, out: &mut Sample) {
+    /// One segment of an eye path: what it sees, and the specular branches it goes on along
+    /// (pushed refraction first, so the reflection is followed first).
+    fn segment(
+        &self,
+        ray: &Ray,
+        mut path: Path,
+        st: &mut ThreadState,
+        out: &mut Sample,
+        pending: &mut Vec<(Ray, Path)>,
+    ) {
         let Some(hit) = self.scene.intersect(ray) else {
             return;
         };
         // Beer's law over the segment just travelled.
-        if let Some(m) = path.media.current()
-            && m.absorption != Vec3::ZERO
-        {
-            path.throughput *= (-m.absorption * hit.t).exp();
-        }
-        let throughput = path.throughput;
-        let wo = -ray.direction;
-        match *self.scene.material(&hit) {
-            Material::Black => {}
-            Material::Lambert { .. } | Material::Schlick { .. } => {
-                let (direct, caustic) = self.receiver(&hit, wo, st);
-                out.direct += throughput * direct;
-                out.caustic += throughput * caustic;
+        path.throughput *= specular::transmittance(&path.media, hit.t);
+        let material = self.scene.material(&hit);
+        let Some(scattering) = specular::scatter(material, &hit, ray.direction, &path.media) else {
+            if material.receives_caustics() {
+                let (direct, caustic) = self.receiver(&hit, -ray.direction, st);
+                out.direct += path.throughput * direct;
+                out.caustic += path.throughput * caustic;
                 if path.bounced {
-                    out.specular += throughput * (direct + caustic);
+                    out.specular += path.throughput * (direct + caustic);
                 }
             }
-            Material::Mirror { reflectance } => {
-                let d = mirror_direction(ray.direction, hit.shading_normal, hit.geometric_normal);
-                self.branch(&hit, d, path.bounce(reflectance, path.media), st, out);
+            return;
+        };
+        let mut follow = |direction: Vec3, next: Path| {
+            if next.throughput.max_element() < self.settings.min_throughput {
+                return;
             }
-            Material::Dielectric {
-                ior,
-                absorption,
-                priority,
-            } => {
-                let medium = Medium {
-                    material: hit.material,
-                    ior,
-                    absorption,
-                    priority,
+            if next.depth > self.settings.max_depth {
+                st.counters.depth_limit_hits += 1;
+                return;
+            }
+            st.counters.specular_rays += 1;
+            pending.push((Ray::new(hit.spawn(direction), direction), next));
+        };
+        match scattering {
+            Scattering::Pass { media } => {
+                // Inside a medium of higher priority: straight on, no bounce.
+                let straight = Path {
+                    media,
+                    depth: path.depth + 1,
+                    ..path
                 };
-                let entering = ray.direction.dot(hit.geometric_normal) < 0.0;
-                let mut through = path.media;
-                if entering {
-                    through.enter(medium);
-                } else {
-                    through.exit(hit.material);
+                follow(ray.direction, straight);
+            }
+            Scattering::Mirror(b) => follow(b.direction, path.bounce(&b, path.media)),
+            Scattering::Dielectric(boundary) => {
+                if let Some(t) = &boundary.refracted {
+                    follow(t.direction, path.bounce(t, boundary.through));
                 }
-                match path.media.interface(&medium, entering) {
-                    Interface::False => {
-                        // Inside a medium of higher priority: straight on, no bounce.
-                        let straight = Path {
-                            media: through,
-                            depth: path.depth + 1,
-                            ..path
-                        };
-                        self.branch(&hit, ray.direction, straight, st, out);
-                    }
-                    Interface::True { eta_i, eta_t } => {
-                        let n = facing(hit.shading_normal, wo);
-                        let cos_i = wo.dot(n);
-                        let refracted = refract_direction(
-                            ray.direction,
-                            n,
-                            hit.geometric_normal,
-                            eta_i / eta_t,
-                        );
-                        let f = if refracted.is_some() {
-                            scene::dielectric::fresnel(cos_i, eta_i, eta_t)
-                        } else {
-                            1.0
-                        };
-                        let r = mirror_direction(ray.direction, n, hit.geometric_normal);
-                        self.branch(&hit, r, path.bounce(Vec3::splat(f), path.media), st, out);
-                        if let Some(t) = refracted {
-                            let next = path.bounce(Vec3::splat(1.0 - f), through);
-                            self.branch(&hit, t, next, st, out);
-                        }
-                    }
-                }
+                let r = &boundary.reflected;
+                follow(r.direction, path.bounce(r, path.media));
             }
         }
-    }
-
-    /// Follows a specular branch (`path` already describes it after the hit), unless it is
-    /// too deep or too faint.
-    fn branch(
-        &self,
-        hit: &Hit,
-        direction: Vec3,
-        path: Path,
-        st: &mut ThreadState,
-        out: &mut Sample,
-    ) {
-        if path.throughput.max_element() < self.settings.min_throughput {
-            return;
-        }
-        if path.depth > self.settings.max_depth {
-            st.counters.depth_limit_hits += 1;
-            return;
-        }
-        st.counters.specular_rays += 1;
-        let ray = Ray::new(hit.spawn(direction), direction);
-        self.trace(&ray, path, st, out);
     }
 
     /// Direct and caustic radiance leaving a receiver towards `wo`.
@@ -275,28 +244,6 @@ impl Whitted<'_> {
     }
 }
 
-/// Reflection about the shading normal, or about the geometric one where the shading normal
-/// would send the ray through the surface (as the photon tracer does).
-fn mirror_direction(d: Vec3, shading: Vec3, geometric: Vec3) -> Vec3 {
-    let r = scene::reflect(d, shading);
-    if r.dot(geometric) * d.dot(geometric) < 0.0 {
-        r
-    } else {
-        scene::reflect(d, geometric)
-    }
-}
-
-/// Refraction about the shading normal, or about the geometric one where the shading normal
-/// would keep the ray on the side it came from.
-fn refract_direction(d: Vec3, shading: Vec3, geometric: Vec3, eta: f32) -> Option<Vec3> {
-    let t = scene::dielectric::refract(d, shading, eta)?;
-    if t.dot(geometric) * d.dot(geometric) > 0.0 {
-        Some(t)
-    } else {
-        scene::dielectric::refract(d, geometric, eta)
-    }
-}
-
 /// The state of an eye path at the start of a segment.
 #[derive(Clone, Copy)]
 struct Path {
@@ -309,20 +256,15 @@ struct Path {
 }
 
 impl Path {
-    /// The path after a mirror or dielectric bounce of weight `weight`, in `media`.
-    fn bounce(&self, weight: Vec3, media: MediumStack) -> Path {
+    /// The path along a mirror or dielectric branch, in `media`.
+    fn bounce(&self, branch: &Branch, media: MediumStack) -> Path {
         Path {
-            throughput: self.throughput * weight,
+            throughput: self.throughput * branch.weight,
             depth: self.depth + 1,
             bounced: true,
             media,
         }
     }
-}
-
-/// `v` flipped, if needed, to lie on the side of `towards`.
-fn facing(v: Vec3, towards: Vec3) -> Vec3 {
-    if v.dot(towards) < 0.0 { -v } else { v }
 }
 
 #[cfg(test)]
@@ -537,6 +479,43 @@ mod tests {
             expect
         );
         assert_eq!(l.specular, l.beauty());
+    }
+
+    #[test]
+    fn a_deep_specular_path_between_facing_mirrors_does_not_exhaust_the_stack() {
+        // Two parallel perfect mirrors and an eye ray bouncing between them at normal
+        // incidence until the depth limit: followed from an explicit stack, not recursion.
+        let quad = |y: f32, material: u32| {
+            let (a, b, c, d) = (
+                Vec3::new(-1.0, y, -1.0),
+                Vec3::new(-1.0, y, 1.0),
+                Vec3::new(1.0, y, 1.0),
+                Vec3::new(1.0, y, -1.0),
+            );
+            [tri([a, b, c], material, 0), tri([a, c, d], material, 0)]
+        };
+        let mut tris = quad(0.0, 0).to_vec();
+        tris.extend(quad(1.0, 0));
+        let s = scene(
+            tris,
+            vec![Material::Mirror {
+                reflectance: Vec3::ONE,
+            }],
+            vec![point(Vec3::new(0.0, 0.5, 0.0), 1.0)],
+        );
+        let w = Whitted {
+            scene: &s,
+            caustics: None,
+            settings: TraceSettings {
+                max_depth: 200_000,
+                min_throughput: 1e-4,
+            },
+        };
+        let mut st = ThreadState::new(1);
+        let l = w.radiance(&Ray::new(Vec3::new(0.1, 0.5, 0.2), Vec3::Y), &mut st);
+        assert_eq!(l.beauty(), Vec3::ZERO);
+        assert_eq!(st.counters.depth_limit_hits, 1);
+        assert_eq!(st.counters.specular_rays, 200_000);
     }
 
     #[test]

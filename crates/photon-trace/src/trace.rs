@@ -2,7 +2,7 @@
 //! non-specular surface (the caustic map holds L S+ D paths only).
 
 use glam::Vec3;
-use scene::{Interface, Material, Medium, MediumStack, Ray, Scene, dielectric, reflect};
+use scene::{MediumStack, Ray, Scattering, Scene, specular};
 
 use crate::rng::PhotonRng;
 
@@ -85,107 +85,56 @@ pub fn trace_photon_observed(
             return Fate::Escaped;
         };
         // Beer's law over the distance travelled inside the current medium, per channel.
-        let sigma = media.current().map_or(Vec3::ZERO, |m| m.absorption);
-        if sigma != Vec3::ZERO {
-            power *= (-sigma * hit.t).exp();
-        }
+        power *= specular::transmittance(&media, hit.t);
         let d = ray.direction;
-        let next = match *scene.material(&hit) {
-            Material::Black => return Fate::Absorbed,
-            Material::Lambert { .. } | Material::Schlick { .. } => {
-                if specular_bounces == 0 {
-                    return Fate::Direct;
-                }
-                return Fate::Stored(Caustic {
-                    position: hit.position,
-                    power,
-                    incoming: -d,
-                    dither: rng.next_f32(),
-                });
+        let material = scene.material(&hit);
+        let Some(scattering) = specular::scatter(material, &hit, d, &media) else {
+            if !material.receives_caustics() {
+                return Fate::Absorbed;
             }
-            Material::Mirror { reflectance } => {
-                power *= reflectance;
+            if specular_bounces == 0 {
+                return Fate::Direct;
+            }
+            return Fate::Stored(Caustic {
+                position: hit.position,
+                power,
+                incoming: -d,
+                dither: rng.next_f32(),
+            });
+        };
+        let direction = match &scattering {
+            Scattering::Pass { media: through } => {
+                // Inside a medium of higher priority: not a boundary, go straight on.
+                media = *through;
+                ray = Ray::new(hit.spawn(d), d);
+                continue;
+            }
+            Scattering::Mirror(b) => {
+                power *= b.weight;
                 if !roulette(&mut power, emitted_max, rng) {
                     return Fate::Absorbed;
                 }
-                mirror_direction(d, hit.shading_normal, hit.geometric_normal)
+                b.direction
             }
-            Material::Dielectric {
-                ior,
-                absorption,
-                priority,
-            } => {
-                let medium = Medium {
-                    material: hit.material,
-                    ior,
-                    absorption,
-                    priority,
-                };
-                // Outward geometric normals: travelling against one enters the solid.
-                let entering = d.dot(hit.geometric_normal) < 0.0;
-                let cross = |media: &mut MediumStack| {
-                    if entering {
-                        media.enter(medium)
-                    } else {
-                        media.exit(hit.material)
-                    }
-                };
-                let (eta_i, eta_t) = match media.interface(&medium, entering) {
-                    Interface::False => {
-                        // Inside a medium of higher priority: not a boundary, go straight on.
-                        cross(&mut media);
-                        ray = Ray::new(hit.spawn(d), d);
-                        continue;
-                    }
-                    Interface::True { eta_i, eta_t } => (eta_i, eta_t),
-                };
+            Scattering::Dielectric(boundary) => {
                 if !roulette(&mut power, emitted_max, rng) {
                     return Fate::Absorbed;
                 }
-                let n_s = if hit.shading_normal.dot(d) < 0.0 {
-                    hit.shading_normal
-                } else {
-                    -hit.shading_normal
-                };
-                let cos_i = (-d.dot(n_s)).clamp(0.0, 1.0);
-                let f = dielectric::fresnel(cos_i, eta_i, eta_t);
-                let refracted = if rng.next_f32() < f {
-                    None
-                } else {
-                    dielectric::refract(d, n_s, eta_i / eta_t)
-                };
-                match refracted {
-                    // Refraction must cross the (geometric) surface.
-                    Some(t) if t.dot(hit.geometric_normal) * d.dot(hit.geometric_normal) > 0.0 => {
-                        cross(&mut media);
-                        t
-                    }
-                    // Reflection by Fresnel's choice or total internal reflection.
-                    _ => mirror_direction(d, hit.shading_normal, hit.geometric_normal),
-                }
+                let b = boundary.choose(rng.next_f32());
+                media = boundary.media(b, &media);
+                b.direction
             }
         };
         specular_bounces += 1;
-        ray = Ray::new(hit.spawn(next), next);
+        ray = Ray::new(hit.spawn(direction), direction);
     }
     Fate::Capped
-}
-
-/// Mirror reflection about the shading normal, or about the geometric normal when the shading
-/// normal would send the photon through the surface.
-fn mirror_direction(d: Vec3, shading: Vec3, geometric: Vec3) -> Vec3 {
-    let r = reflect(d, shading);
-    if r.dot(geometric) * d.dot(geometric) < 0.0 {
-        r
-    } else {
-        reflect(d, geometric)
-    }
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
-    use scene::{Light, LightKind, TriangleDesc};
+    use scene::{Light, LightKind, Material, TriangleDesc};
     use std::path::Path;
 
     /// Two triangles for the quad a, b, c, d (in order), with normal `n` (object `object`).
@@ -396,6 +345,99 @@ mod tests {
             trace_photon(&s, o, -Vec3::Y, Vec3::ZERO, &mut rng),
             Fate::Absorbed
         );
+    }
+
+    /// A UV sphere with smooth (radial) vertex normals: its shading normals differ most from
+    /// the facets' at a coarse tessellation.
+    fn smooth_sphere(centre: Vec3, r: f32, rings: u32, segments: u32) -> Vec<TriangleDesc> {
+        let v = |i: u32, j: u32| {
+            let (t, p) = (
+                std::f32::consts::PI * i as f32 / rings as f32,
+                std::f32::consts::TAU * j as f32 / segments as f32,
+            );
+            Vec3::new(t.sin() * p.cos(), t.cos(), t.sin() * p.sin())
+        };
+        let mut tris = Vec::new();
+        for i in 0..rings {
+            for j in 0..segments {
+                let (a, b, c, d) = (v(i, j), v(i + 1, j), v(i + 1, j + 1), v(i, j + 1));
+                for t in [[a, c, b], [a, d, c]] {
+                    if (t[1] - t[0]).cross(t[2] - t[0]).length() > 1e-9 {
+                        tris.push(TriangleDesc {
+                            positions: t.map(|n| centre + r * n),
+                            normals: Some(t),
+                            colors: None,
+                            material: 1,
+                            object: 1,
+                        });
+                    }
+                }
+            }
+        }
+        tris
+    }
+
+    #[test]
+    fn at_a_smooth_spheres_silhouette_photons_take_the_branches_eye_rays_do() {
+        // Rays grazing a coarse smooth glass sphere meet facets whose shading normal would
+        // send a branch to the wrong side: there the shared specular module falls back to the
+        // geometric normal. Photons must follow exactly the branches it gives the eye tracer,
+        // the reflection with probability F.
+        let mut tris = floor(0).to_vec();
+        tris.extend(smooth_sphere(Vec3::new(0.0, 1.0, 0.0), 0.5, 6, 12));
+        let s = scene(
+            tris,
+            vec![
+                Material::Lambert { albedo: Vec3::ONE },
+                Material::Dielectric {
+                    ior: 1.5,
+                    absorption: Vec3::ZERO,
+                    priority: 0,
+                },
+            ],
+        );
+        let mut checked = 0;
+        for i in 0..400 {
+            let x = 0.40 + 0.1 * i as f32 / 400.0;
+            let ray = Ray::new(Vec3::new(x, 1.03, -3.0), Vec3::Z);
+            let Some(hit) = s.intersect(&ray) else {
+                continue;
+            };
+            let scattering =
+                specular::scatter(s.material(&hit), &hit, ray.direction, &MediumStack::new());
+            let Some(Scattering::Dielectric(b)) = scattering else {
+                continue;
+            };
+            if b.reflected.shading || checked == 8 {
+                continue;
+            }
+            checked += 1;
+            let n = 4000u64;
+            let mut reflected = 0;
+            for k in 0..n {
+                let mut rays = Vec::new();
+                let mut rng = PhotonRng::new(9, k);
+                trace_photon_observed(
+                    &s,
+                    ray.origin,
+                    ray.direction,
+                    Vec3::ONE,
+                    &mut rng,
+                    &mut |r| rays.push(r.direction),
+                );
+                let second = rays[1];
+                if second == b.reflected.direction {
+                    reflected += 1;
+                } else {
+                    assert_eq!(Some(second), b.refracted.map(|t| t.direction));
+                }
+            }
+            let f = b.fresnel as f64;
+            let sd = (f * (1.0 - f) / n as f64).sqrt();
+            let got = reflected as f64 / n as f64;
+            assert!((got - f).abs() <= 4.0 * sd + 1e-9, "{got} vs F = {f}");
+        }
+        assert!(checked > 0, "no ray met a silhouette facet");
     }
 
     #[test]

@@ -48,6 +48,7 @@ pub mod offset;
 pub mod ray;
 mod scene;
 pub mod schlick;
+pub mod specular;
 pub mod texture;
 mod watertight;
 
@@ -60,4 +61,5 @@ pub use medium::{Interface, Medium, MediumStack};
 pub use mirror::reflect;
 pub use ray::Ray;
 pub use scene::{Hit, Scene, SpecularObject};
+pub use specular::{Boundary, Branch, Scattering};
 pub use texture::Texture;
