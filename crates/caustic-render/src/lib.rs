@@ -7,14 +7,26 @@
 //! - [`whitted`]: the integrator (mirrors, dielectrics with Fresnel, Beer's law, nested media).
 //! - [`view`], [`sampling`], [`adaptive`]: stratified jittered and adaptive pixel sampling.
 //! - [`film`]: the layers and what they mean; [`output`]: one-part EXR and PNG, written atomically.
-//! - [`run`]: loading the scene and map once, checking the map against the scene, many views.
+//! - [`stats`]: the counters and the report.
+//!
+//! The `caustic-render` binary loads the scene and the map once, checks that the map was traced
+//! from this scene, and renders every view asked for with these pieces:
 //!
 //! ```no_run
-//! use caustic_render::run::{Options, run};
-//! let mut opts = Options::new("scenes/ring.gltf".into(), "out/ring.pm".into());
-//! opts.output = Some("out/ring-{camera}.exr".into());
-//! let stats = run(&opts, |line| eprintln!("{line}")).unwrap();
-//! println!("{:.2} s", stats.views[0].seconds_render);
+//! use caustic_render::estimate::{EstimateSettings, Filter};
+//! use caustic_render::view::{ViewSettings, render_view};
+//! use caustic_render::whitted::{CausticMap, TraceSettings, Whitted};
+//! let scene = scene::Scene::load("scenes/ring.gltf".as_ref()).unwrap();
+//! let map = photon_map::PhotonMap::open("out/ring.pm".as_ref()).unwrap();
+//! let estimate = EstimateSettings { nearest: 100, max_radius: 0.1, filter: Filter::None };
+//! let tracer = Whitted {
+//!     scene: &scene,
+//!     caustics: CausticMap::new(&map, estimate),
+//!     settings: TraceSettings::default(),
+//! };
+//! let settings = ViewSettings { spp: 4, adaptive: None, seed: 0 };
+//! let view = render_view(&tracer, &scene.cameras[0], &settings, estimate.nearest, &());
+//! caustic_render::output::write_exr("out/ring.exr".as_ref(), &view.layers).unwrap();
 //! ```
 
 pub mod adaptive;
@@ -22,7 +34,6 @@ pub mod closed_form;
 pub mod estimate;
 pub mod film;
 pub mod output;
-pub mod run;
 pub mod sampling;
 pub mod stats;
 pub mod view;
@@ -30,4 +41,3 @@ pub mod whitted;
 
 pub use estimate::{Estimate, EstimateSettings, Filter, PhotonSample, radiance_estimate};
 pub use film::{Layers, Sample};
-pub use run::{Options, run};

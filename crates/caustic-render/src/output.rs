@@ -4,10 +4,10 @@
 //! the first part of), and an sRGB PNG preview. Both are written to a temporary file in the
 //! destination directory and renamed into place, so a reader never sees half a file.
 
-use std::io::{BufWriter, Write};
-use std::path::{Path, PathBuf};
+use std::io::Write;
+use std::path::Path;
 
-use anyhow::{Context, Result};
+use anyhow::Result;
 use glam::Vec3;
 
 use crate::film::Layers;
@@ -28,41 +28,10 @@ pub const CHANNELS: [&str; 12] = [
     "specular.B",
 ];
 
-/// Writes `path` atomically: `write` fills a temporary file beside it, then it is renamed.
-pub fn write_atomically(
-    path: &Path,
-    write: impl FnOnce(&mut BufWriter<&mut std::fs::File>) -> Result<()>,
-) -> Result<()> {
-    let dir = match path.parent() {
-        Some(d) if !d.as_os_str().is_empty() => d.to_path_buf(),
-        _ => PathBuf::from("."),
-    };
-    let mut tmp = tempfile::Builder::new()
-        .prefix(".caustic-render-")
-        .suffix(".tmp")
-        .tempfile_in(&dir)
-        .with_context(|| format!("{}: cannot create a temporary file", dir.display()))?;
-    {
-        let mut w = BufWriter::new(tmp.as_file_mut());
-        write(&mut w).with_context(|| format!("{}: writing", path.display()))?;
-        w.flush()
-            .with_context(|| format!("{}: writing", path.display()))?;
-    }
-    // The temporary file is private (0600); the finished one is an ordinary output file.
-    #[cfg(unix)]
-    {
-        use std::os::unix::fs::PermissionsExt;
-        tmp.as_file()
-            .set_permissions(std::fs::Permissions::from_mode(0o644))
-            .with_context(|| format!("{}: setting permissions", path.display()))?;
-    }
-    tmp.persist(path).map_err(|e| e.error).with_context(|| {
-        format!(
-            "{}: cannot rename the finished file into place",
-            path.display()
-        )
-    })?;
-    Ok(())
+/// Writes `path` atomically (see `tool_support::Output`: nothing half-written is ever seen,
+/// special files are written into, the umask decides the mode).
+fn write_atomically(path: &Path, write: impl FnOnce(&mut dyn Write) -> Result<()>) -> Result<()> {
+    tool_support::write_atomically(path, |w| write(w))
 }
 
 /// The one-part EXR: 12 float32 channels, uncompressed-lossless (ZIP), no exposure applied.

@@ -135,7 +135,7 @@ impl ViewStats {
 
 /// The whole run's report.
 #[derive(Clone, Debug, Default, Serialize)]
-pub struct RunStats {
+pub struct RenderStats {
     pub scene: String,
     pub map: String,
     pub photons_stored: u64,

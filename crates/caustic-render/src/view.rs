@@ -38,13 +38,24 @@ pub struct ViewResult {
     pub pixels_refined: u64,
 }
 
+/// What a caller is told while a view renders (e.g. to draw a progress bar).
+pub trait Progress: Sync {
+    /// A pass over `tiles` tiles begins (the first pass, then the adaptive one).
+    fn pass(&self, _tiles: u64) {}
+    /// One more tile of the current pass is done (called from the worker threads).
+    fn tile_done(&self) {}
+}
+
+/// No progress to report.
+impl Progress for () {}
+
 /// Renders `camera` (whose width and height give the resolution).
 pub fn render_view(
     tracer: &Whitted,
     camera: &Camera,
     settings: &ViewSettings,
     nearest: usize,
-    progress: &indicatif::ProgressBar,
+    progress: &dyn Progress,
 ) -> ViewResult {
     let (w, h) = (camera.width, camera.height);
     // Square tiles: successive photon searches revisit the same part of the map (measured: no
@@ -81,7 +92,7 @@ pub fn render_view(
                             sums.push(sum);
                         }
                     }
-                    progress.inc(1);
+                    progress.tile_done();
                     (tile, sums, st.counters)
                 },
             )
@@ -101,7 +112,7 @@ pub fn render_view(
         (image, counters)
     };
 
-    progress.set_length(tiles as u64);
+    progress.pass(tiles as u64);
     let (mut sums, mut counters) = pass(0, settings.spp, None);
     let mut pixels_refined = 0;
     if let Some(a) = settings.adaptive
@@ -113,7 +124,7 @@ pub fn render_view(
         let floor = 1e-3 * crate::adaptive::luminance(mean).max(1e-12);
         let mask = pixels_to_refine(w, h, &first.beauty, a.threshold, floor);
         pixels_refined = mask.iter().filter(|&&b| b).count() as u64;
-        progress.set_position(0);
+        progress.pass(tiles as u64);
         let (extra, c) = pass(1, a.extra_spp, Some(&mask));
         counters.add(&c);
         for (s, e) in sums.iter_mut().zip(&extra) {

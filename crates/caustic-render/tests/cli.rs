@@ -33,6 +33,11 @@ fn mirror_scene_end_to_end() {
     let map = common::mirror_map(dir.path(), "m", &scene, 200_000, false);
     let exr = dir.path().join("out/m.exr");
     let stats = dir.path().join("s.json");
+    // A missing output directory is refused before rendering, as the other tools do.
+    let o = render(&[&scene, &"--map", &map, &"-o", &exr]);
+    assert!(!o.status.success());
+    assert!(stderr(&o).contains("does not exist"), "{}", stderr(&o));
+    std::fs::create_dir(dir.path().join("out")).unwrap();
     let o = render(&[
         &scene,
         &"--map",
@@ -236,9 +241,17 @@ fn every_camera_with_a_name_pattern_and_an_empty_map() {
     assert!(o.status.success(), "{}", stderr(&o));
     assert!(stderr(&o).contains("no caustic pass"), "{}", stderr(&o));
     let s = scene::Scene::load(&scene).unwrap();
-    for (i, c) in s.cameras.iter().enumerate() {
-        let label = caustic_render::run::camera_label(c, i);
-        let l = read_exr(&dir.path().join(format!("v-{label}.exr"))).unwrap();
+    let views: Vec<_> = std::fs::read_dir(dir.path())
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .filter(|p| p.extension().is_some_and(|e| e == "exr"))
+        .collect();
+    assert_eq!(views.len(), s.cameras.len(), "{views:?}");
+    for c in &s.cameras {
+        assert!(dir.path().join(format!("v-{}.exr", c.name)).exists());
+    }
+    for v in &views {
+        let l = read_exr(v).unwrap();
         assert!(l.caustic.iter().all(|v| *v == glam::Vec3::ZERO));
         assert!(l.direct.iter().any(|v| v.x > 0.0));
     }

@@ -2,22 +2,26 @@
 //! them, balances the kd-tree in place and writes the map to `-o FILE` (atomically) or
 //! stdout. Layouts: by default the balanced tree in in-order layout with leaf buckets (the
 //! fastest to search); `--heap` the paper's left-balanced heap; `--unbalanced` the
-//! arrival-order tree of the paper's comparison.
+//! arrival-order tree of the paper's comparison. The work is `photon_map::build_map`.
 //!
 //! ```text
 //! photon-trace scenes/ring.gltf --photons 1000000 | photon-balance > ring.pm
 //! photon-balance shard-*.pms -o ring.pm --stats ring.balance.json
 //! ```
 
-use std::fs::File;
-use std::io::{self, BufReader, BufWriter, IsTerminal, Read, Write};
-use std::path::{Path, PathBuf};
+use std::io::{self, Write};
+use std::path::PathBuf;
 use std::time::Instant;
 
-use anyhow::{Context, Result, bail};
+use anyhow::{Context, Result};
 use clap::Parser;
-use photon_map::{Layout, Photon, StreamReader, build_unbalanced, merge_headers, write_map};
+use photon_map::{Input, TreeLayout, build_map};
+use serde::Serialize;
+use tool_support::{Output, peak_rss_bytes, refuse_terminal, warn, write_json};
 
+const TOOL: &str = "photon-balance";
+
+/// Merges photon streams (from photon-trace) and writes the balanced photon map.
 #[derive(Parser)]
 #[command(version, about)]
 struct Args {
@@ -42,204 +46,101 @@ struct Args {
     stats: Option<PathBuf>,
 }
 
-/// Peak resident set size of this process (VmHWM), in bytes.
-fn peak_rss_bytes() -> Option<u64> {
-    let status = std::fs::read_to_string("/proc/self/status").ok()?;
-    let line = status.lines().find(|l| l.starts_with("VmHWM:"))?;
-    let kb: u64 = line.split_whitespace().nth(1)?.parse().ok()?;
-    Some(kb * 1024)
-}
-
-/// Writes `path` via a temporary file in the same directory and a rename, so readers never
-/// see a half-written file.
-fn write_atomically(
-    path: &Path,
-    write: impl FnOnce(&mut BufWriter<File>) -> Result<()>,
-) -> Result<()> {
-    let dir = match path.parent() {
-        Some(d) if !d.as_os_str().is_empty() => d,
-        _ => Path::new("."),
-    };
-    let name = path.file_name().context("output path has no file name")?;
-    let tmp = dir.join(format!(
-        ".{}.tmp.{}",
-        name.to_string_lossy(),
-        std::process::id()
-    ));
-    let result = (|| -> Result<()> {
-        let file = File::create(&tmp).with_context(|| format!("creating {}", tmp.display()))?;
-        let mut w = BufWriter::with_capacity(1 << 20, file);
-        write(&mut w)?;
-        let file = w.into_inner().map_err(|e| e.into_error())?;
-        file.sync_all()?;
-        std::fs::rename(&tmp, path)?;
-        Ok(())
-    })();
-    if result.is_err() {
-        let _ = std::fs::remove_file(&tmp);
-    }
-    result.with_context(|| format!("writing {}", path.display()))
-}
-
-fn read_input(name: &str, r: impl Read, photons: &mut Vec<Photon>) -> Result<photon_map::Header> {
-    let mut reader = StreamReader::new(BufReader::with_capacity(1 << 20, r), name)?;
-    while reader.read_chunk(photons)? > 0 {}
-    Ok(reader.header().clone())
-}
-
-fn layout_name(layout: Layout) -> &'static str {
-    match layout {
-        Layout::Unbalanced => "unbalanced (arrival-order tree)",
-        Layout::Balanced => "balanced (heap)",
-        Layout::Bucketed => "balanced (bucketed)",
-        Layout::Stream => "stream",
-    }
+/// The report (`--stats`).
+#[derive(Serialize)]
+struct BalanceStats {
+    photons: usize,
+    photons_emitted: u64,
+    inputs: usize,
+    layout: &'static str,
+    seconds: f64,
+    read_seconds: f64,
+    balance_seconds: f64,
+    write_seconds: f64,
+    peak_rss_bytes: Option<u64>,
+    bytes_per_photon: u32,
 }
 
 fn main() -> std::process::ExitCode {
-    match run(Args::parse()) {
-        Ok(()) => std::process::ExitCode::SUCCESS,
-        Err(e) => {
-            // One line: the whole context chain, no backtrace.
-            eprintln!("photon-balance: error: {e:#}");
-            std::process::ExitCode::FAILURE
-        }
-    }
+    tool_support::finish(TOOL, run(Args::parse()))
 }
 
 fn run(args: Args) -> Result<()> {
-    if args.output.is_none() && io::stdout().is_terminal() {
-        bail!(
-            "refusing to write a binary photon map to a terminal: use -o FILE or redirect stdout"
-        );
+    if args.output.is_none() {
+        refuse_terminal("photon map")?;
     }
     let t0 = Instant::now();
-    let names: Vec<PathBuf> = if args.inputs.is_empty() {
-        vec![PathBuf::from("-")]
+    let inputs: Vec<Input> = if args.inputs.is_empty() {
+        vec![Input::Stdin]
     } else {
-        args.inputs.clone()
+        args.inputs.iter().cloned().map(Input::from_arg).collect()
     };
-    // Reserve once from the file sizes (an upper bound) so the array never doubles.
-    let size_hint: u64 = names
-        .iter()
-        .filter(|p| p.as_os_str() != "-")
-        .filter_map(|p| std::fs::metadata(p).ok())
-        .map(|m| m.len() / 20)
-        .sum();
-    let mut photons: Vec<Photon> = Vec::new();
-    photons
-        .try_reserve_exact(size_hint as usize)
-        .context("not enough memory for the photons")?;
-    let mut headers = Vec::new();
-    for p in &names {
-        let (name, header) = if p.as_os_str() == "-" {
-            (
-                "stdin".to_string(),
-                read_input("stdin", io::stdin().lock(), &mut photons)?,
-            )
-        } else {
-            let name = p.display().to_string();
-            let file = File::open(p).with_context(|| format!("reading photon file {name}"))?;
-            let h = read_input(&name, file, &mut photons)?;
-            (name, h)
-        };
-        headers.push((name, header));
-    }
     let layout = if args.unbalanced {
-        Layout::Unbalanced
+        TreeLayout::ArrivalOrder
     } else if args.heap {
-        Layout::Balanced
+        TreeLayout::Heap
     } else {
-        Layout::Bucketed
+        TreeLayout::Bucketed
     };
-    let (mut header, warnings) = merge_headers(&headers, layout)?;
-    header.bucket = if layout == Layout::Bucketed {
-        args.bucket
-    } else {
-        0
-    };
-    for w in &warnings {
-        eprintln!("photon-balance: warning: {w}");
+    // Opened first, so a bad output name is said before the inputs are read.
+    let mut output = args.output.as_deref().map(Output::create).transpose()?;
+    let built = build_map(&inputs, layout, args.bucket)?;
+    for w in &built.warnings {
+        warn(TOOL, w);
     }
-    if header.photons_stored != photons.len() as u64 {
-        bail!(
-            "internal error: headers count {} photons, {} were read",
-            header.photons_stored,
-            photons.len()
-        );
-    }
-    let t_read = t0.elapsed().as_secs_f64();
-
-    let t1 = Instant::now();
-    let links = match layout {
-        Layout::Unbalanced => Some(build_unbalanced(&mut photons)),
-        Layout::Balanced => {
-            photon_map::balance(&mut photons);
-            None
-        }
-        _ => {
-            photon_map::balance_bucketed(&mut photons, args.bucket as usize);
-            None
-        }
-    };
-    let t_balance = t1.elapsed().as_secs_f64();
 
     let t2 = Instant::now();
-    let write = |w: &mut dyn Write| -> Result<()> {
-        write_map(w, &header, &photons, links.as_deref())?;
-        Ok(())
-    };
-    match &args.output {
-        Some(path) => write_atomically(path, |w| write(w))?,
+    match output.take() {
+        Some(mut out) => {
+            built.write(&mut out)?;
+            out.commit()?;
+        }
         None => {
-            let stdout = io::stdout().lock();
-            let mut w = BufWriter::with_capacity(1 << 20, stdout);
-            write(&mut w).context("writing the photon map to stdout")?;
+            let mut w = io::BufWriter::with_capacity(1 << 20, io::stdout().lock());
+            built.write(&mut w)?;
             w.flush().context("writing the photon map to stdout")?;
         }
     }
-    let t_write = t2.elapsed().as_secs_f64();
-    let total = t0.elapsed().as_secs_f64();
+    let write_seconds = t2.elapsed().as_secs_f64();
+    let seconds = t0.elapsed().as_secs_f64();
     let rss = peak_rss_bytes();
-
+    let (layout_name, layout_key) = match layout {
+        TreeLayout::ArrivalOrder => ("unbalanced (arrival-order tree)", "unbalanced"),
+        TreeLayout::Heap => ("balanced (heap)", "heap"),
+        TreeLayout::Bucketed => ("balanced (bucketed)", "bucketed"),
+    };
     eprintln!(
-        "photon-balance: {} photons from {} input(s) ({} emitted), {}: read {:.3} s, {} {:.3} s, \
-         write {:.3} s, total {:.3} s, peak RSS {}",
-        photons.len(),
-        headers.len(),
-        header.photons_emitted,
-        layout_name(layout),
-        t_read,
+        "{TOOL}: {} photons from {} input(s) ({} emitted), {layout_name}: read {:.3} s, {} {:.3} s, \
+         write {write_seconds:.3} s, total {seconds:.3} s, peak RSS {}",
+        built.photons.len(),
+        inputs.len(),
+        built.header.photons_emitted,
+        built.seconds_read,
         if args.unbalanced { "build" } else { "balance" },
-        t_balance,
-        t_write,
-        total,
+        built.seconds_balance,
         rss.map_or("unknown".to_string(), |b| format!(
             "{:.1} MiB",
             b as f64 / 1048576.0
         )),
     );
     if let Some(path) = &args.stats {
-        let stats = serde_json::json!({
-            "photons": photons.len(),
-            "photons_emitted": header.photons_emitted,
-            "inputs": headers.len(),
-            "layout": match layout {
-                Layout::Unbalanced => "unbalanced",
-                Layout::Balanced => "heap",
-                _ => "bucketed",
-            },
-            "seconds": total,
-            "read_seconds": t_read,
-            "balance_seconds": t_balance,
-            "write_seconds": t_write,
-            "peak_rss_bytes": rss,
-            "bytes_per_photon": 20 + if args.unbalanced { 8 } else { 0 },
-        });
-        write_atomically(path, |w| {
-            serde_json::to_writer_pretty(&mut *w, &stats)?;
-            writeln!(w)?;
-            Ok(())
+        let stats = BalanceStats {
+            photons: built.photons.len(),
+            photons_emitted: built.header.photons_emitted,
+            inputs: inputs.len(),
+            layout: layout_key,
+            seconds,
+            read_seconds: built.seconds_read,
+            balance_seconds: built.seconds_balance,
+            write_seconds,
+            peak_rss_bytes: rss,
+            bytes_per_photon: built.bytes_per_photon(),
+        };
+        write_json(path, &stats).with_context(|| {
+            format!(
+                "the map was written, but not the statistics {}",
+                path.display()
+            )
         })?;
     }
     Ok(())

@@ -6,7 +6,7 @@ use std::process::{Command, Output, Stdio};
 
 use glam::Vec3;
 use photon_map::{
-    Layout, NearestPhotons, Photon, PhotonMap, StreamInfo, StreamWriter, brute_force,
+    NearestPhotons, Photon, PhotonMap, StreamInfo, StreamWriter, TreeLayout, brute_force,
 };
 
 fn bin() -> Command {
@@ -79,7 +79,7 @@ fn stdin_to_stdout_balances() {
         "{err}"
     );
     let map = PhotonMap::from_bytes(&out.stdout, "stdout").unwrap();
-    assert_eq!(map.layout(), Layout::Bucketed);
+    assert_eq!(map.layout(), TreeLayout::Bucketed);
     assert_eq!(map.header().bucket, photon_map::DEFAULT_BUCKET);
     assert_eq!(map.len(), 20_000);
     assert_eq!(map.header().photons_emitted, 50_000);
@@ -132,7 +132,7 @@ fn unbalanced_flag_writes_the_arrival_order_tree() {
     );
     assert!(out.status.success(), "{}", stderr(&out));
     let map = PhotonMap::open(&dir.path().join("u.pm")).unwrap();
-    assert_eq!(map.layout(), Layout::Unbalanced);
+    assert_eq!(map.layout(), TreeLayout::ArrivalOrder);
     assert_eq!(map.len(), 3000);
     assert_exact(&map);
 }
@@ -144,7 +144,7 @@ fn heap_flag_writes_the_papers_layout() {
     let out = run(&["--heap", "-o", "h.pm"], &s, dir.path());
     assert!(out.status.success(), "{}", stderr(&out));
     let map = PhotonMap::open(&dir.path().join("h.pm")).unwrap();
-    assert_eq!(map.layout(), Layout::Balanced);
+    assert_eq!(map.layout(), TreeLayout::Heap);
     assert_exact(&map);
     let out = run(&["--bucket", "4", "-o", "b.pm"], &s, dir.path());
     assert!(out.status.success(), "{}", stderr(&out));

@@ -181,7 +181,7 @@ fn bucketed(ps: &mut [Photon], bucket: usize) {
     }
 }
 
-/// Balances `photons` in place into [`crate::Layout::Bucketed`]: the same median splits on
+/// Balances `photons` in place into [`crate::Contents::Map(TreeLayout::Bucketed)`]: the same median splits on
 /// the axis of largest extent, left in in-order layout (range `[lo, hi)` has its median at
 /// `lo + (hi - lo) / 2`; the left half is `[lo, mid)`), stopping at ranges of at most
 /// `bucket` photons, which stay unordered. One pass, no permutation, no extra memory.

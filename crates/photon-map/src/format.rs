@@ -14,7 +14,7 @@
 //!   balanced:   header.photons_stored x 20-byte photons in heap order (node i at index i-1,
 //!               children 2i and 2i+1)
 //!   bucketed:   n x 20-byte photons, the same tree in in-order layout with leaf buckets of
-//!               header.bucket photons (see `Layout::Bucketed`)
+//!               header.bucket photons (see `Contents::Map(TreeLayout::Bucketed)`)
 //!   unbalanced: n x 20-byte photons in arrival order, then n x [u32 LE left, u32 LE right]
 //!               child links (u32::MAX = none; the root is photon 0)
 //! end     8     end magic b"PMAPEND\0"
@@ -41,26 +41,60 @@ pub const MAX_CHUNK_RECORDS: u32 = 4096;
 /// Largest map: node indices must fit a u32 (and u32::MAX means "no child").
 pub const MAX_PHOTONS: u64 = u32::MAX as u64 - 1;
 
-/// How the records of a file are ordered.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
-#[serde(rename_all = "lowercase")]
-pub enum Layout {
-    /// The tracer's output: arrival order, chunked, counts in the trailer.
-    Stream,
-    /// The paper's left-balanced kd-tree in heap order.
-    Balanced,
-    /// The paper's comparison: an arrival-order kd-tree with side links.
-    Unbalanced,
+/// The tree a map's records form. Every layout keeps 20 bytes a photon and no pointers in
+/// the records.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum TreeLayout {
+    /// The paper's left-balanced kd-tree in heap order: node i's children at 2i and 2i+1.
+    Heap,
     /// The same balanced kd-tree in in-order layout, every subtree a contiguous range,
     /// subtrees of at most `Header::bucket` photons scanned as leaf buckets (the median of
-    /// a range `[lo, hi)` is at `lo + (hi - lo) / 2`). No pointers, 20 bytes per photon,
-    /// faster to search than the heap (contiguous leaves).
+    /// a range `[lo, hi)` is at `lo + (hi - lo) / 2`). Faster to search than the heap
+    /// (contiguous leaves): the default.
     Bucketed,
+    /// The paper's comparison: the tree photons form when inserted in arrival order, with
+    /// 8 bytes of child links a photon after the records.
+    ArrivalOrder,
+}
+
+/// What a photon file holds: the tracer's stream, or a map in one of the tree layouts.
+/// On disk (the header's `layout` field): "stream", "balanced" (heap), "bucketed",
+/// "unbalanced" (arrival order).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(into = "&'static str", try_from = "String")]
+pub enum Contents {
+    /// The tracer's output: arrival order, chunked, counts in the trailer.
+    Stream,
+    Map(TreeLayout),
+}
+
+impl From<Contents> for &'static str {
+    fn from(c: Contents) -> &'static str {
+        match c {
+            Contents::Stream => "stream",
+            Contents::Map(TreeLayout::Heap) => "balanced",
+            Contents::Map(TreeLayout::Bucketed) => "bucketed",
+            Contents::Map(TreeLayout::ArrivalOrder) => "unbalanced",
+        }
+    }
+}
+
+impl TryFrom<String> for Contents {
+    type Error = String;
+    fn try_from(s: String) -> Result<Contents, String> {
+        Ok(match s.as_str() {
+            "stream" => Contents::Stream,
+            "balanced" => Contents::Map(TreeLayout::Heap),
+            "bucketed" => Contents::Map(TreeLayout::Bucketed),
+            "unbalanced" => Contents::Map(TreeLayout::ArrivalOrder),
+            _ => return Err(format!("unknown layout {s:?}")),
+        })
+    }
 }
 
 /// Largest accepted leaf bucket.
 pub const MAX_BUCKET: u32 = 1 << 12;
-/// The default leaf bucket of [`Layout::Bucketed`].
+/// The default leaf bucket of [`TreeLayout::Bucketed`].
 pub const DEFAULT_BUCKET: u32 = 32;
 
 /// What the tracer tells the writer at the start of a stream.
@@ -79,7 +113,8 @@ pub struct StreamInfo {
 /// 0 / None in the file's header and filled in from the trailer once read.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Header {
-    pub layout: Layout,
+    #[serde(rename = "layout")]
+    pub contents: Contents,
     pub scene_hash: u64,
     pub seed: u64,
     pub shard: (u32, u32),
@@ -96,7 +131,7 @@ pub struct Header {
     /// How many streams were merged into this file (1 for a single run).
     #[serde(default = "one")]
     pub inputs: u32,
-    /// Leaf bucket size of [`Layout::Bucketed`] (0 for the other layouts).
+    /// Leaf bucket size of [`TreeLayout::Bucketed`] (0 for the other layouts).
     #[serde(default)]
     pub bucket: u32,
 }
@@ -106,9 +141,9 @@ fn one() -> u32 {
 }
 
 impl Header {
-    pub fn from_info(info: &StreamInfo, layout: Layout) -> Header {
+    pub fn from_info(info: &StreamInfo, contents: Contents) -> Header {
         Header {
-            layout,
+            contents,
             scene_hash: info.scene_hash,
             seed: info.seed,
             shard: info.shard,
@@ -117,7 +152,7 @@ impl Header {
             photons_stored: 0,
             bounds: None,
             inputs: 1,
-            bucket: if layout == Layout::Bucketed {
+            bucket: if contents == Contents::Map(TreeLayout::Bucketed) {
                 DEFAULT_BUCKET
             } else {
                 0
@@ -148,13 +183,16 @@ impl Header {
         {
             return bad(format!("invalid bounds {lo:?} .. {hi:?}"));
         }
-        if (self.layout == Layout::Bucketed) != (self.bucket != 0) || self.bucket > MAX_BUCKET {
+        if (self.contents == Contents::Map(TreeLayout::Bucketed)) != (self.bucket != 0)
+            || self.bucket > MAX_BUCKET
+        {
             return bad(format!(
                 "invalid leaf bucket size {} for layout {:?}",
-                self.bucket, self.layout
+                self.bucket, self.contents
             ));
         }
-        if self.layout != Layout::Stream && (self.bounds.is_some() != (self.photons_stored > 0)) {
+        if self.contents != Contents::Stream && (self.bounds.is_some() != (self.photons_stored > 0))
+        {
             return bad("bounds missing or present for an empty map".to_string());
         }
         Ok(())
@@ -283,7 +321,7 @@ const WRITER: &str = "writing photon stream";
 impl<W: Write> StreamWriter<W> {
     /// Writes the stream header.
     pub fn new(mut w: W, info: StreamInfo) -> Result<Self, MapError> {
-        let header = Header::from_info(&info, Layout::Stream);
+        let header = Header::from_info(&info, Contents::Stream);
         header.check(WRITER)?;
         write_prefix(&mut w, &header, WRITER)?;
         Ok(StreamWriter {
@@ -383,7 +421,7 @@ fn write_records<W: Write>(w: &mut W, ps: &[Photon]) -> io::Result<()> {
     }
 }
 
-/// Writes a balanced or unbalanced map: `header.layout` says which; `links` are the child
+/// Writes a balanced or unbalanced map: `header.contents` says which; `links` are the child
 /// links of the unbalanced tree (None for balanced). Checks the header against the data.
 pub fn write_map<W: Write>(
     mut w: W,
@@ -393,9 +431,9 @@ pub fn write_map<W: Write>(
 ) -> Result<W, MapError> {
     let what = "writing photon map";
     let bad = |p: String| Err(MapError::invalid(what, p));
-    match (header.layout, links) {
-        (Layout::Balanced | Layout::Bucketed, None) => {}
-        (Layout::Unbalanced, Some(l)) if l.len() == photons.len() => {}
+    match (header.contents, links) {
+        (Contents::Map(TreeLayout::Heap) | Contents::Map(TreeLayout::Bucketed), None) => {}
+        (Contents::Map(TreeLayout::ArrivalOrder), Some(l)) if l.len() == photons.len() => {}
         (layout, _) => return bad(format!("layout {layout:?} does not match the links given")),
     }
     if header.photons_stored != photons.len() as u64 {
@@ -452,8 +490,8 @@ impl<R: Read> StreamReader<R> {
         let mut rest = vec![0u8; len + pad_len(len)];
         read_exact(&mut r, &mut rest, &what, "truncated inside the header")?;
         let header = decode_header(&rest[..len], &rest[len..], &what)?;
-        let map_remaining = match header.layout {
-            Layout::Stream => 0,
+        let map_remaining = match header.contents {
+            Contents::Stream => 0,
             _ => header.photons_stored,
         };
         Ok(StreamReader {
@@ -487,7 +525,7 @@ impl<R: Read> StreamReader<R> {
         if self.done {
             return Ok(0);
         }
-        let count = if self.header.layout == Layout::Stream {
+        let count = if self.header.contents == Contents::Stream {
             let mut c = [0u8; 4];
             let ctx = format!("truncated after {} photons", self.read);
             read_exact(&mut self.r, &mut c, &self.what, &ctx)?;
@@ -508,7 +546,7 @@ impl<R: Read> StreamReader<R> {
         }
         let start = out.len();
         out.resize(start + count, Photon::zeroed());
-        let ctx = if self.header.layout == Layout::Stream {
+        let ctx = if self.header.contents == Contents::Stream {
             format!("truncated after {} photons", self.read)
         } else {
             format!(
@@ -536,15 +574,15 @@ impl<R: Read> StreamReader<R> {
             self.bounds.add(p.position);
         }
         self.read += count as u64;
-        if self.header.layout != Layout::Stream {
+        if self.header.contents != Contents::Stream {
             self.map_remaining -= count as u64;
         }
         Ok(count)
     }
 
     fn finish(&mut self) -> Result<(), MapError> {
-        match self.header.layout {
-            Layout::Stream => {
+        match self.header.contents {
+            Contents::Stream => {
                 let mut len = [0u8; 4];
                 read_exact(
                     &mut self.r,
@@ -579,8 +617,10 @@ impl<R: Read> StreamReader<R> {
                 self.header.bounds = t.bounds;
                 self.header.check(&self.what)?;
             }
-            Layout::Balanced | Layout::Bucketed => self.check_map_bounds()?,
-            Layout::Unbalanced => {
+            Contents::Map(TreeLayout::Heap) | Contents::Map(TreeLayout::Bucketed) => {
+                self.check_map_bounds()?
+            }
+            Contents::Map(TreeLayout::ArrivalOrder) => {
                 self.check_map_bounds()?;
                 // The links are not needed by a sequential reader: skip them, chunk-wise.
                 let mut left = self.header.photons_stored * 8;
@@ -698,7 +738,7 @@ mod tests {
         for tool in ["", "a", "ab", "abc", "abcd"] {
             let mut i = info();
             i.tool = tool.into();
-            let mut h = Header::from_info(&i, Layout::Balanced);
+            let mut h = Header::from_info(&i, Contents::Map(TreeLayout::Heap));
             h.photons_stored = 1;
             h.photons_emitted = 1;
             h.bounds = Some([[0.0; 3]; 2]);

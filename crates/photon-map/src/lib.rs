@@ -8,7 +8,7 @@
 //!   [`build_unbalanced`]: the arrival-order tree of the paper's comparison.
 //! - [`PhotonMap`]: a map file opened memory-mapped and zero-copy (or built in memory),
 //!   searched by [`PhotonMap::locate`] for the N nearest photons into a caller-owned
-//!   [`NearestPhotons`], whatever its [`Layout`].
+//!   [`NearestPhotons`], whatever its [`TreeLayout`].
 //!
 //! Power normalisation: a stored power is what the photon carries if its run had emitted
 //! one photon in total; multiply decoded powers by [`PhotonMap::power_scale`]
@@ -28,6 +28,7 @@
 //! ```
 
 mod balance;
+mod build;
 mod direction;
 mod error;
 mod format;
@@ -40,11 +41,12 @@ mod rgbe;
 mod unbalanced;
 
 pub use balance::{balance, balance_bucketed, heap_to_inorder, left_subtree_size};
+pub use build::{Input, MapBuild, build_map};
 pub use direction::{decode_direction, encode_direction};
 pub use error::MapError;
 pub use format::{
-    DEFAULT_BUCKET, FORMAT_VERSION, Header, Layout, MAGIC, MAX_CHUNK_RECORDS, StreamInfo,
-    StreamReader, StreamWriter, Trailer, read_stream, write_map,
+    Contents, DEFAULT_BUCKET, FORMAT_VERSION, Header, MAGIC, MAX_CHUNK_RECORDS, StreamInfo,
+    StreamReader, StreamWriter, Trailer, TreeLayout, read_stream, write_map,
 };
 pub use identity::scene_hash;
 pub use map::PhotonMap;

@@ -10,7 +10,7 @@ use memmap2::Mmap;
 
 use crate::balance::{balance, balance_bucketed, check_bucketed, check_heap};
 use crate::error::MapError;
-use crate::format::{DEFAULT_BUCKET, END_MAGIC, Header, Layout, parse_prefix};
+use crate::format::{Contents, DEFAULT_BUCKET, END_MAGIC, Header, TreeLayout, parse_prefix};
 use crate::nearest::{NearestPhotons, locate_bucketed, locate_heap, locate_linked};
 use crate::photon::Photon;
 use crate::unbalanced::{build_unbalanced, check_linked};
@@ -28,9 +28,10 @@ enum Storage {
     },
 }
 
-/// A searchable photon map (balanced heap or arrival-order tree, per its header's layout).
+/// A searchable photon map, in any [`TreeLayout`].
 pub struct PhotonMap {
     header: Header,
+    layout: TreeLayout,
     storage: Storage,
 }
 
@@ -67,14 +68,17 @@ impl PhotonMap {
     fn from_mmap(mmap: Mmap, what: &str) -> Result<PhotonMap, MapError> {
         let (header, body) = parse_prefix(&mmap, what)?;
         let bad = |p: String| Err(MapError::invalid(what, p));
-        let link_size = match header.layout {
-            Layout::Stream => {
+        let layout = match header.contents {
+            Contents::Stream => {
                 return bad(
                     "is a photon stream, not a map: balance it first (photon-balance)".into(),
                 );
             }
-            Layout::Balanced | Layout::Bucketed => 0u64,
-            Layout::Unbalanced => 8,
+            Contents::Map(layout) => layout,
+        };
+        let link_size = match layout {
+            TreeLayout::Heap | TreeLayout::Bucketed => 0u64,
+            TreeLayout::ArrivalOrder => 8,
         };
         let n = header.photons_stored;
         let available = (mmap.len() - body) as u64;
@@ -121,7 +125,11 @@ impl PhotonMap {
                 .collect();
             Storage::Owned { photons, links }
         };
-        let map = PhotonMap { header, storage };
+        let map = PhotonMap {
+            header,
+            layout,
+            storage,
+        };
         map.validate(what)?;
         Ok(map)
     }
@@ -139,10 +147,10 @@ impl PhotonMap {
         if bounds.0 != self.header.bounds {
             return bad("header bounds do not match the photons".into());
         }
-        let tree = match self.header.layout {
-            Layout::Balanced => check_heap(photons),
-            Layout::Bucketed => check_bucketed(photons, self.header.bucket as usize),
-            _ => check_linked(photons, self.links()),
+        let tree = match self.layout {
+            TreeLayout::Heap => check_heap(photons),
+            TreeLayout::Bucketed => check_bucketed(photons, self.header.bucket as usize),
+            TreeLayout::ArrivalOrder => check_linked(photons, self.links()),
         };
         if let Err((i, problem)) = tree {
             return bad(format!("corrupt kd-tree: photon {i} {problem}"));
@@ -153,7 +161,7 @@ impl PhotonMap {
     /// A balanced map built in memory (balances `photons` in place; for tests and tools).
     pub fn balanced_in_memory(mut photons: Vec<Photon>, photons_emitted: u64) -> PhotonMap {
         balance(&mut photons);
-        Self::in_memory(photons, Vec::new(), Layout::Balanced, photons_emitted)
+        Self::in_memory(photons, Vec::new(), TreeLayout::Heap, photons_emitted)
     }
 
     /// A bucketed balanced map built in memory (the fast default layout of photon-balance).
@@ -169,7 +177,7 @@ impl PhotonMap {
     ) -> PhotonMap {
         let bucket = bucket.clamp(1, crate::format::MAX_BUCKET);
         balance_bucketed(&mut photons, bucket as usize);
-        let mut map = Self::in_memory(photons, Vec::new(), Layout::Bucketed, photons_emitted);
+        let mut map = Self::in_memory(photons, Vec::new(), TreeLayout::Bucketed, photons_emitted);
         map.header.bucket = bucket;
         map
     }
@@ -177,19 +185,24 @@ impl PhotonMap {
     /// The arrival-order tree built in memory over `photons` as given.
     pub fn unbalanced_in_memory(mut photons: Vec<Photon>, photons_emitted: u64) -> PhotonMap {
         let links = build_unbalanced(&mut photons);
-        Self::in_memory(photons, links, Layout::Unbalanced, photons_emitted)
+        Self::in_memory(photons, links, TreeLayout::ArrivalOrder, photons_emitted)
     }
 
-    fn in_memory(photons: Vec<Photon>, links: Vec<[u32; 2]>, layout: Layout, emitted: u64) -> Self {
+    fn in_memory(
+        photons: Vec<Photon>,
+        links: Vec<[u32; 2]>,
+        layout: TreeLayout,
+        emitted: u64,
+    ) -> Self {
         let mut bounds = crate::format::Bounds::default();
         photons.iter().for_each(|p| bounds.add(p.position));
         let header = Header {
-            bucket: if layout == Layout::Bucketed {
+            bucket: if layout == TreeLayout::Bucketed {
                 DEFAULT_BUCKET
             } else {
                 0
             },
-            layout,
+            contents: Contents::Map(layout),
             scene_hash: 0,
             seed: 0,
             shard: (0, 1),
@@ -201,6 +214,7 @@ impl PhotonMap {
         };
         PhotonMap {
             header,
+            layout,
             storage: Storage::Owned { photons, links },
         }
     }
@@ -217,8 +231,9 @@ impl PhotonMap {
         self.len() == 0
     }
 
-    pub fn layout(&self) -> Layout {
-        self.header.layout
+    /// The tree the records form.
+    pub fn layout(&self) -> TreeLayout {
+        self.layout
     }
 
     /// The box of the stored positions (None when empty).
@@ -259,12 +274,12 @@ impl PhotonMap {
     pub fn locate(&self, x: Vec3, max_dist2: f32, nearest: &mut NearestPhotons) {
         nearest.start(max_dist2);
         let photons = self.photons();
-        match self.header.layout {
-            Layout::Unbalanced => locate_linked(photons, self.links(), x.to_array(), nearest),
-            Layout::Bucketed => {
+        match self.layout {
+            TreeLayout::ArrivalOrder => locate_linked(photons, self.links(), x.to_array(), nearest),
+            TreeLayout::Bucketed => {
                 locate_bucketed(photons, self.header.bucket as usize, x.to_array(), nearest)
             }
-            _ => locate_heap(photons, x.to_array(), nearest),
+            TreeLayout::Heap => locate_heap(photons, x.to_array(), nearest),
         }
         nearest.gather(photons);
     }

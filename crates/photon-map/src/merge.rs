@@ -2,14 +2,14 @@
 //! emitted counts add, so the power normalisation stays right with no rescaling of records.
 
 use crate::error::MapError;
-use crate::format::{Bounds, Header, Layout, MAX_PHOTONS};
+use crate::format::{Bounds, Contents, Header, MAX_PHOTONS};
 
 /// Combines the headers of fully read inputs (`(name, header)` pairs, counts filled in) into
 /// the header of the merged map with the given layout. Inputs from different scenes are an
 /// error; returns warnings (e.g. the same seed and shard twice: correlated photons).
 pub fn merge_headers(
     inputs: &[(String, Header)],
-    layout: Layout,
+    contents: Contents,
 ) -> Result<(Header, Vec<String>), MapError> {
     let what = "merging photon streams";
     let Some((first_name, first)) = inputs.first() else {
@@ -17,7 +17,7 @@ pub fn merge_headers(
     };
     let mut warnings = Vec::new();
     let mut out = first.clone();
-    out.layout = layout;
+    out.contents = contents;
     out.inputs = 0;
     out.photons_emitted = 0;
     out.photons_stored = 0;

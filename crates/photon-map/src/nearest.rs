@@ -281,7 +281,7 @@ fn prefetch_range(photons: &[Photon], bucket: usize, lo: usize, hi: usize) {
     }
 }
 
-/// Search of the bucketed in-order layout (see [`crate::Layout::Bucketed`]).
+/// Search of the bucketed in-order layout (see [`crate::Contents::Map(TreeLayout::Bucketed)`]).
 ///
 /// The layout is implicit, so the nodes a descent may read next are known before the
 /// comparisons that choose among them: both children of each node are prefetched as soon as

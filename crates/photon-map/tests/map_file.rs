@@ -3,8 +3,8 @@
 
 use glam::Vec3;
 use photon_map::{
-    Header, Layout, NearestPhotons, Photon, PhotonMap, StreamInfo, StreamWriter, balance,
-    brute_force, build_unbalanced, read_stream, write_map,
+    Contents, Header, NearestPhotons, Photon, PhotonMap, StreamInfo, StreamWriter, TreeLayout,
+    balance, brute_force, build_unbalanced, read_stream, write_map,
 };
 
 fn photons(n: usize, seed: u32) -> Vec<Photon> {
@@ -21,7 +21,7 @@ fn photons(n: usize, seed: u32) -> Vec<Photon> {
         .collect()
 }
 
-fn header(layout: Layout, ps: &[Photon]) -> Header {
+fn header(layout: Contents, ps: &[Photon]) -> Header {
     let info = StreamInfo {
         scene_hash: 0xfeed,
         seed: 3,
@@ -47,13 +47,19 @@ fn header(layout: Layout, ps: &[Photon]) -> Header {
 pub fn balanced_file(n: usize) -> Vec<u8> {
     let mut ps = photons(n, 1);
     balance(&mut ps);
-    write_map(Vec::new(), &header(Layout::Balanced, &ps), &ps, None).unwrap()
+    write_map(
+        Vec::new(),
+        &header(Contents::Map(TreeLayout::Heap), &ps),
+        &ps,
+        None,
+    )
+    .unwrap()
 }
 
 pub fn bucketed_file(n: usize) -> Vec<u8> {
     let mut ps = photons(n, 3);
     photon_map::balance_bucketed(&mut ps, 8);
-    let mut h = header(Layout::Bucketed, &ps);
+    let mut h = header(Contents::Map(TreeLayout::Bucketed), &ps);
     h.bucket = 8;
     write_map(Vec::new(), &h, &ps, None).unwrap()
 }
@@ -63,7 +69,7 @@ pub fn unbalanced_file(n: usize) -> Vec<u8> {
     let links = build_unbalanced(&mut ps);
     write_map(
         Vec::new(),
-        &header(Layout::Unbalanced, &ps),
+        &header(Contents::Map(TreeLayout::ArrivalOrder), &ps),
         &ps,
         Some(&links),
     )
@@ -85,17 +91,29 @@ fn assert_searches_exactly(map: &PhotonMap) {
 fn balanced_and_unbalanced_files_open_and_search() {
     let dir = tempfile::tempdir().unwrap();
     for (name, bytes, layout) in [
-        ("b.pm", balanced_file(5000), Layout::Balanced),
-        ("u.pm", unbalanced_file(5000), Layout::Unbalanced),
-        ("k.pm", bucketed_file(5000), Layout::Bucketed),
-        ("k1.pm", bucketed_file(3), Layout::Bucketed),
-        ("e.pm", balanced_file(0), Layout::Balanced),
-        ("one.pm", balanced_file(1), Layout::Balanced),
+        ("b.pm", balanced_file(5000), Contents::Map(TreeLayout::Heap)),
+        (
+            "u.pm",
+            unbalanced_file(5000),
+            Contents::Map(TreeLayout::ArrivalOrder),
+        ),
+        (
+            "k.pm",
+            bucketed_file(5000),
+            Contents::Map(TreeLayout::Bucketed),
+        ),
+        (
+            "k1.pm",
+            bucketed_file(3),
+            Contents::Map(TreeLayout::Bucketed),
+        ),
+        ("e.pm", balanced_file(0), Contents::Map(TreeLayout::Heap)),
+        ("one.pm", balanced_file(1), Contents::Map(TreeLayout::Heap)),
     ] {
         let path = dir.path().join(name);
         std::fs::write(&path, &bytes).unwrap();
         let map = PhotonMap::open(&path).unwrap();
-        assert_eq!(map.layout(), layout);
+        assert_eq!(Contents::Map(map.layout()), layout);
         assert_eq!(map.header().scene_hash, 0xfeed);
         assert_eq!(map.power_scale(), 1.0 / map.header().photons_emitted as f32);
         assert_searches_exactly(&map);
@@ -155,7 +173,7 @@ fn broken_maps_give_clear_errors() {
     // A header that claims 1e15 photons: an error, not an allocation.
     let mut ps = photons(3, 9);
     balance(&mut ps);
-    let mut h = header(Layout::Balanced, &ps);
+    let mut h = header(Contents::Map(TreeLayout::Heap), &ps);
     let bytes = write_map(Vec::new(), &h, &ps, None).unwrap();
     let records = &bytes[bytes.len() - 3 * 20 - 8..];
     h.photons_stored = 1_000_000_000_000_000;

@@ -6,8 +6,8 @@
 
 use glam::Vec3;
 use photon_map::{
-    Header, Layout, NearestPhotons, Photon, PhotonMap, StreamInfo, StreamWriter, balance,
-    brute_force, build_unbalanced, read_stream, write_map,
+    Contents, Header, NearestPhotons, Photon, PhotonMap, StreamInfo, StreamWriter, TreeLayout,
+    balance, brute_force, build_unbalanced, read_stream, write_map,
 };
 use proptest::prelude::*;
 
@@ -25,7 +25,7 @@ fn photons(n: usize) -> Vec<Photon> {
         .collect()
 }
 
-fn header(layout: Layout, ps: &[Photon]) -> Header {
+fn header(layout: Contents, ps: &[Photon]) -> Header {
     let info = StreamInfo {
         scene_hash: 5,
         seed: 1,
@@ -59,19 +59,25 @@ fn samples() -> &'static [Vec<u8>] {
 fn make_samples() -> Vec<Vec<u8>> {
     let mut ps = photons(300);
     balance(&mut ps);
-    let balanced = write_map(Vec::new(), &header(Layout::Balanced, &ps), &ps, None).unwrap();
+    let balanced = write_map(
+        Vec::new(),
+        &header(Contents::Map(TreeLayout::Heap), &ps),
+        &ps,
+        None,
+    )
+    .unwrap();
     let mut ps = photons(300);
     let links = build_unbalanced(&mut ps);
     let unbalanced = write_map(
         Vec::new(),
-        &header(Layout::Unbalanced, &ps),
+        &header(Contents::Map(TreeLayout::ArrivalOrder), &ps),
         &ps,
         Some(&links),
     )
     .unwrap();
     let mut ps = photons(300);
     photon_map::balance_bucketed(&mut ps, 8);
-    let mut h = header(Layout::Bucketed, &ps);
+    let mut h = header(Contents::Map(TreeLayout::Bucketed), &ps);
     h.bucket = 8;
     let bucketed = write_map(Vec::new(), &h, &ps, None).unwrap();
     let info = StreamInfo {

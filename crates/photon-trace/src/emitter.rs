@@ -45,7 +45,7 @@ pub struct Emission {
 }
 
 /// Where photons are emitted.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Default, clap::ValueEnum)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
 pub enum Aiming {
     /// Over the whole sphere of directions (the unbiasedness reference).
     Uniform,

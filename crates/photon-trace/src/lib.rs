@@ -25,7 +25,6 @@
 
 pub mod emission;
 pub mod emitter;
-pub mod output;
 pub mod projection;
 pub mod rng;
 pub mod run;
@@ -36,5 +35,5 @@ pub mod trace;
 pub use emitter::{Aiming, Emitter};
 pub use run::{Options, run, trace_batch, trace_range};
 pub use shard::Shard;
-pub use stats::{Counts, RunStats};
+pub use stats::{Counts, TraceStats};
 pub use trace::{Caustic, Fate, MAX_BOUNCES, trace_photon, trace_photon_observed};

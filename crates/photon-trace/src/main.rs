@@ -1,13 +1,15 @@
 //! photon-trace: writes the caustic photon stream of a scene (see the `photon_trace` crate).
 
-use std::io::{IsTerminal, Write};
-use std::path::{Path, PathBuf};
+use std::io::Write;
+use std::path::PathBuf;
 use std::process::ExitCode;
 
-use anyhow::{Context, Result, bail};
-use clap::Parser;
-use photon_trace::output::{is_broken_pipe, write_atomically};
-use photon_trace::{Aiming, Options, RunStats, Shard, run};
+use anyhow::{Context, Result};
+use clap::{Parser, ValueEnum};
+use photon_trace::{Aiming, Options, Shard, run};
+use tool_support::{Output, refuse_terminal, warn, write_json};
+
+const TOOL: &str = "photon-trace";
 
 /// Emit photons towards the specular objects of a glTF scene, follow them through mirrors and
 /// glass, and write the caustic photons (an unbalanced photon stream) to stdout or a file.
@@ -33,31 +35,39 @@ struct Args {
     stats: Option<PathBuf>,
     /// Where to emit: projected (default), cones, or uniform over the sphere (for checking that
     /// aiming does not bias; converges far more slowly).
-    #[arg(long, hide = true, value_enum, default_value_t = Aiming::Projected)]
-    emission: Aiming,
+    #[arg(long, hide = true, value_enum, default_value_t = AimingArg::Projected)]
+    emission: AimingArg,
 }
 
-fn main() -> ExitCode {
-    match real_main() {
-        Ok(()) => ExitCode::SUCCESS,
-        Err(e) if is_broken_pipe(e.as_ref()) => ExitCode::SUCCESS,
-        Err(e) => {
-            eprintln!("photon-trace: {e:#}");
-            ExitCode::FAILURE
+#[derive(Clone, Copy, Debug, ValueEnum)]
+enum AimingArg {
+    Uniform,
+    Cones,
+    Projected,
+}
+
+impl From<AimingArg> for Aiming {
+    fn from(a: AimingArg) -> Aiming {
+        match a {
+            AimingArg::Uniform => Aiming::Uniform,
+            AimingArg::Cones => Aiming::Cones,
+            AimingArg::Projected => Aiming::Projected,
         }
     }
 }
 
+fn main() -> ExitCode {
+    tool_support::finish(TOOL, real_main())
+}
+
 fn real_main() -> Result<()> {
     let args = Args::parse();
-    if args.output.is_none() && std::io::stdout().is_terminal() {
-        bail!(
-            "refusing to write a binary photon stream to a terminal: redirect stdout or use -o FILE"
-        );
+    if args.output.is_none() {
+        refuse_terminal("photon stream")?;
     }
-    let scene = scene::Scene::load(&args.scene).map_err(|e| anyhow::anyhow!("{e}"))?;
+    let scene = scene::Scene::load(&args.scene)?;
     for w in scene.warnings() {
-        eprintln!("photon-trace: warning: {w}");
+        warn(TOOL, w);
     }
     let hash = photon_map::scene_hash(&args.scene)
         .with_context(|| format!("reading {}", args.scene.display()))?;
@@ -65,11 +75,11 @@ fn real_main() -> Result<()> {
         photons: args.photons,
         seed: args.seed,
         shard: args.shard,
-        aiming: args.emission,
+        aiming: args.emission.into(),
     };
     if !scene.has_specular() {
         eprintln!(
-            "photon-trace: {}: no specular object, so no caustic: writing an empty photon map",
+            "{TOOL}: {}: no specular object, so no caustic: writing an empty photon map",
             args.scene.display()
         );
     }
@@ -81,12 +91,13 @@ fn real_main() -> Result<()> {
             b.set_position(done);
         }
     };
-    let stats = match &args.output {
-        Some(path) => write_atomically(path, |w| -> Result<_> {
-            let (w, stats) = run(&scene, &name, hash, &opts, w, &mut tick)?;
-            Ok((stats, w))
-        })
-        .with_context(|| format!("writing {}", path.display()))?,
+    let mut stats = match &args.output {
+        Some(path) => {
+            let mut out = Output::create(path)?;
+            let (_, stats) = run(&scene, &name, hash, &opts, &mut out, &mut tick)?;
+            out.commit()?;
+            stats
+        }
         None => {
             // Block-buffered: stdout's own buffer flushes at every newline byte.
             let out = std::io::BufWriter::with_capacity(1 << 20, std::io::stdout().lock());
@@ -99,15 +110,21 @@ fn real_main() -> Result<()> {
     if let Some(b) = bar {
         b.finish_and_clear();
     }
+    stats.peak_rss_bytes = tool_support::peak_rss_bytes();
     eprintln!("{}", stats.summary());
     if let Some(path) = &args.stats {
-        write_stats(path, &stats)?;
+        write_json(path, &stats).with_context(|| {
+            format!(
+                "the photons were written, but not the statistics {}",
+                path.display()
+            )
+        })?;
     }
     Ok(())
 }
 
 fn progress_bar(total: u64) -> Option<indicatif::ProgressBar> {
-    if !std::io::stderr().is_terminal() {
+    if !std::io::IsTerminal::is_terminal(&std::io::stderr()) {
         return None;
     }
     let bar = indicatif::ProgressBar::new(total);
@@ -117,13 +134,4 @@ fn progress_bar(total: u64) -> Option<indicatif::ProgressBar> {
         bar.set_style(style);
     }
     Some(bar)
-}
-
-fn write_stats(path: &Path, stats: &RunStats) -> Result<()> {
-    write_atomically(path, |mut w| -> Result<_> {
-        serde_json::to_writer_pretty(&mut w, stats)?;
-        w.write_all(b"\n")?;
-        Ok(((), w))
-    })
-    .with_context(|| format!("writing {}", path.display()))
 }

@@ -12,7 +12,7 @@ use scene::Scene;
 use crate::emitter::{Aiming, Emitter};
 use crate::rng::PhotonRng;
 use crate::shard::Shard;
-use crate::stats::{Counts, LightStats, RunStats};
+use crate::stats::{Counts, LightStats, TraceStats};
 use crate::trace::{Caustic, Fate, trace_photon};
 
 /// Photons per batch: traced in parallel, then written before the next batch starts.
@@ -103,7 +103,7 @@ pub fn run<W: Write>(
     opts: &Options,
     w: W,
     progress: &mut dyn FnMut(u64),
-) -> Result<(W, RunStats), MapError> {
+) -> Result<(W, TraceStats), MapError> {
     let start = Instant::now();
     let emitter = Emitter::new(scene, opts.photons, opts.aiming);
     let range = 0..opts.shard.len(opts.photons);
@@ -141,7 +141,7 @@ pub fn run<W: Write>(
     }
     let w = writer.finish(counts.emitted)?;
     let seconds = start.elapsed().as_secs_f64();
-    let stats = RunStats {
+    let stats = TraceStats {
         scene: scene_name.to_string(),
         seed: opts.seed,
         shard: opts.shard.to_string(),
@@ -159,7 +159,7 @@ pub fn run<W: Write>(
             0.0
         },
         threads: rayon::current_num_threads(),
-        peak_rss_bytes: crate::stats::peak_rss_bytes(),
+        peak_rss_bytes: None,
         lights: emitter
             .lights
             .iter()

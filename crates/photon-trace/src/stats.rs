@@ -47,7 +47,7 @@ pub struct LightStats {
 
 /// The `--stats` JSON document.
 #[derive(Clone, Debug, Serialize)]
-pub struct RunStats {
+pub struct TraceStats {
     pub scene: String,
     pub seed: u64,
     pub shard: String,
@@ -62,20 +62,13 @@ pub struct RunStats {
     pub seconds: f64,
     pub photons_per_second: f64,
     pub threads: usize,
-    /// Peak resident set size of the process (VmHWM) when known, bytes.
+    /// Peak resident set size of the process (VmHWM) when known, bytes (the tool fills it in
+    /// at the end).
     pub peak_rss_bytes: Option<u64>,
     pub lights: Vec<LightStats>,
 }
 
-/// Peak resident set size of this process (Linux VmHWM), in bytes.
-pub fn peak_rss_bytes() -> Option<u64> {
-    let status = std::fs::read_to_string("/proc/self/status").ok()?;
-    let line = status.lines().find(|l| l.starts_with("VmHWM:"))?;
-    let kb: u64 = line.split_whitespace().nth(1)?.parse().ok()?;
-    Some(kb * 1024)
-}
-
-impl RunStats {
+impl TraceStats {
     /// The summary line printed to stderr.
     pub fn summary(&self) -> String {
         format!(

@@ -117,7 +117,7 @@ pub fn render(
             seed: 3,
         },
         nearest,
-        &indicatif::ProgressBar::hidden(),
+        &(),
     );
     assert_eq!(view.counters.non_finite_samples, 0);
     view.layers

@@ -6,14 +6,13 @@ use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 use anyhow::{Context, Result, bail};
-use photon_map::PhotonMap;
+use caustic_render::estimate::{EstimateSettings, Filter};
+use caustic_render::output::{auto_exposure, write_exr, write_png};
+use caustic_render::stats::{RenderStats, ViewStats};
+use caustic_render::view::{Adaptive, Progress, ViewSettings, render_view};
+use caustic_render::whitted::{CausticMap, TraceSettings, Whitted};
+use photon_map::{PhotonMap, TreeLayout};
 use scene::{Camera, Scene};
-
-use crate::estimate::{EstimateSettings, Filter};
-use crate::output::{auto_exposure, write_atomically, write_exr, write_png};
-use crate::stats::{RunStats, ViewStats};
-use crate::view::{Adaptive, ViewSettings, render_view};
-use crate::whitted::{CausticMap, TraceSettings, Whitted};
 
 /// The default maximum search radius as a fraction of the scene's bounding-box diagonal.
 pub const DEFAULT_MAX_RADIUS_FRACTION: f32 = 0.025;
@@ -59,10 +58,12 @@ pub struct Options {
     /// PNG path or pattern; None: beside the EXR, same name.
     pub png: Option<String>,
     pub no_png: bool,
-    /// PNG exposure in stops; None: automatic ([`crate::output::auto_exposure`]).
+    /// PNG exposure in stops; None: automatic ([`caustic_render::output::auto_exposure`]).
     pub exposure: Option<f32>,
     pub force: bool,
     pub seed: u64,
+    /// Where the statistics go (written by the caller; named here so no image overwrites it).
+    pub stats: Option<PathBuf>,
 }
 
 impl Options {
@@ -85,6 +86,7 @@ impl Options {
             exposure: None,
             force: false,
             seed: 0,
+            stats: None,
         }
     }
 }
@@ -101,7 +103,7 @@ pub struct Loaded {
 /// (refused unless `force`).
 pub fn load(scene_path: &Path, map_path: &Path, force: bool) -> Result<Loaded> {
     let t = Instant::now();
-    let scene = Scene::load(scene_path).map_err(|e| anyhow::anyhow!("{e}"))?;
+    let scene = Scene::load(scene_path)?;
     let seconds_load_scene = t.elapsed().as_secs_f64();
     let t = Instant::now();
     let map =
@@ -215,7 +217,7 @@ pub fn max_radius(scene: &Scene, given: Option<f32>) -> f32 {
 }
 
 /// Runs the renderer; `log` receives the lines meant for stderr.
-pub fn run(opts: &Options, mut log: impl FnMut(&str)) -> Result<RunStats> {
+pub fn run(opts: &Options, mut log: impl FnMut(&str)) -> Result<RenderStats> {
     if opts.spp == 0 {
         bail!("--spp must be at least 1");
     }
@@ -244,7 +246,7 @@ pub fn render_loaded(
     opts: &Options,
     loaded: &Loaded,
     mut log: impl FnMut(&str),
-) -> Result<RunStats> {
+) -> Result<RenderStats> {
     let scene = &loaded.scene;
     let map = &loaded.map;
     let estimate = EstimateSettings {
@@ -273,15 +275,8 @@ pub fn render_loaded(
         caustics,
         settings: opts.trace,
     };
-    let cameras = select_cameras(scene, &opts.camera)?;
-    let many = cameras.len() > 1;
-    let stem = opts
-        .scene
-        .file_stem()
-        .map(|s| s.to_string_lossy().into_owned())
-        .unwrap_or_else(|| "render".into());
-    let exr_pattern = opts.output.clone().unwrap_or(format!("{stem}.exr"));
-    let mut stats = RunStats {
+    let views = plan_views(opts, scene)?;
+    let mut stats = RenderStats {
         scene: opts.scene.display().to_string(),
         map: opts.map.display().to_string(),
         photons_stored: map.len() as u64,
@@ -300,7 +295,74 @@ pub fn render_loaded(
         threads: rayon::current_num_threads(),
         views: Vec::new(),
     };
+    for ViewPlan {
+        index,
+        label,
+        camera,
+        exr_path,
+        png_path,
+    } in views
+    {
+        let progress = ProgressBar::new();
+        let t = Instant::now();
+        let view = render_view(
+            &tracer,
+            &camera,
+            &ViewSettings {
+                spp: opts.spp,
+                adaptive: opts.adaptive,
+                seed: opts.seed ^ index as u64,
+            },
+            estimate.nearest,
+            &progress,
+        );
+        let seconds_render = t.elapsed().as_secs_f64();
+        progress.0.finish_and_clear();
+        write_exr(&exr_path, &view.layers)?;
+        if let Some(p) = &png_path {
+            let exposure = opts.exposure.unwrap_or_else(|| auto_exposure(&view.layers));
+            write_png(p, &view.layers, exposure)?;
+        }
+        let mut vs = ViewStats::new(&label, camera.width, camera.height, &view.counters);
+        vs.seconds_render = seconds_render;
+        vs.seconds_load = loaded.seconds_load_scene + loaded.seconds_load_map;
+        vs.pixels_refined = view.pixels_refined;
+        vs.output = exr_path.display().to_string();
+        log(&vs.line());
+        if vs.non_finite_samples > 0 {
+            log(&format!(
+                "BUG: {} non-finite samples were dropped from view {label}",
+                vs.non_finite_samples
+            ));
+        }
+        stats.views.push(vs);
+    }
+    Ok(stats)
+}
+
+/// One view to render and where its images go.
+struct ViewPlan {
+    index: usize,
+    label: String,
+    camera: Camera,
+    exr_path: PathBuf,
+    png_path: Option<PathBuf>,
+}
+
+/// The views asked for, with their output names checked before any rendering: the EXR named
+/// `.exr` (or a special file), the PNG `.png`, no two outputs the same file, every output's
+/// directory existing.
+fn plan_views(opts: &Options, scene: &Scene) -> Result<Vec<ViewPlan>> {
+    let cameras = select_cameras(scene, &opts.camera)?;
+    let many = cameras.len() > 1;
+    let stem = opts
+        .scene
+        .file_stem()
+        .map(|s| s.to_string_lossy().into_owned())
+        .unwrap_or_else(|| "render".into());
+    let exr_pattern = opts.output.clone().unwrap_or(format!("{stem}.exr"));
     let mut seen = std::collections::HashSet::new();
+    let mut views = Vec::new();
     for (index, cam) in cameras {
         let mut label = camera_label(cam, index);
         if !seen.insert(label.clone()) {
@@ -328,72 +390,89 @@ pub fn render_loaded(
                 None => exr_path.with_extension("png"),
             })
         };
-        for p in std::iter::once(&exr_path).chain(png_path.as_ref()) {
-            if let Some(dir) = p.parent()
-                && !dir.as_os_str().is_empty()
-            {
-                std::fs::create_dir_all(dir)
-                    .with_context(|| format!("{}: cannot create the directory", dir.display()))?;
-            }
-        }
-        let progress = progress_bar();
-        let t = Instant::now();
-        let view = render_view(
-            &tracer,
-            &camera,
-            &ViewSettings {
-                spp: opts.spp,
-                adaptive: opts.adaptive,
-                seed: opts.seed ^ index as u64,
-            },
-            estimate.nearest,
-            &progress,
-        );
-        let seconds_render = t.elapsed().as_secs_f64();
-        progress.finish_and_clear();
-        write_exr(&exr_path, &view.layers)?;
+        check_extension(&exr_path, "-o", "exr")?;
         if let Some(p) = &png_path {
-            let exposure = opts.exposure.unwrap_or_else(|| auto_exposure(&view.layers));
-            write_png(p, &view.layers, exposure)?;
+            check_extension(p, "--png", "png")?;
         }
-        let mut vs = ViewStats::new(&label, camera.width, camera.height, &view.counters);
-        vs.seconds_render = seconds_render;
-        vs.seconds_load = loaded.seconds_load_scene + loaded.seconds_load_map;
-        vs.pixels_refined = view.pixels_refined;
-        vs.output = exr_path.display().to_string();
-        log(&vs.line());
-        if vs.non_finite_samples > 0 {
-            log(&format!(
-                "BUG: {} non-finite samples were dropped from view {label}",
-                vs.non_finite_samples
-            ));
-        }
-        stats.views.push(vs);
+        views.push(ViewPlan {
+            index,
+            label,
+            camera,
+            exr_path,
+            png_path,
+        });
     }
-    Ok(stats)
+    let mut outputs: Vec<(String, &Path)> = Vec::new();
+    for v in &views {
+        outputs.push((format!("-o ({})", v.label), &v.exr_path));
+        if let Some(p) = &v.png_path {
+            outputs.push((format!("--png ({})", v.label), p));
+        }
+    }
+    if let Some(p) = &opts.stats {
+        outputs.push(("--stats".into(), p));
+    }
+    let named: Vec<(&str, &Path)> = outputs.iter().map(|(o, p)| (o.as_str(), *p)).collect();
+    tool_support::check_distinct(&named)?;
+    for (option, path) in &named {
+        let dir = match path.parent() {
+            Some(d) if !d.as_os_str().is_empty() => d,
+            _ => Path::new("."),
+        };
+        if !dir.is_dir() {
+            bail!(
+                "{option} {}: the directory {} does not exist",
+                path.display(),
+                dir.display()
+            );
+        }
+    }
+    Ok(views)
+}
+
+/// An image written under a name that says another format would mislead every reader: the
+/// EXR must end in `.exr` and the preview in `.png` (special files such as /dev/null aside).
+fn check_extension(path: &Path, option: &str, ext: &str) -> Result<()> {
+    let special = std::fs::metadata(path).is_ok_and(|m| !m.is_file() && !m.is_dir());
+    let ok = path
+        .extension()
+        .is_some_and(|e| e.eq_ignore_ascii_case(ext));
+    if !ok && !special {
+        bail!(
+            "{option} {}: the name must end in .{ext} (it is written as {})",
+            path.display(),
+            ext.to_uppercase()
+        );
+    }
+    Ok(())
 }
 
 fn is_balanced(map: &PhotonMap) -> bool {
-    !matches!(map.header().layout, photon_map::Layout::Unbalanced)
+    map.layout() != TreeLayout::ArrivalOrder
 }
 
-fn progress_bar() -> indicatif::ProgressBar {
-    // Drawn on stderr only when it is a terminal (indicatif hides it otherwise).
-    let pb = indicatif::ProgressBar::new(0);
-    pb.set_style(
-        indicatif::ProgressStyle::with_template("{bar:40} {pos}/{len} tiles {elapsed}")
-            .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
-    );
-    pb
+/// The tiles done, drawn on stderr only when it is a terminal (indicatif hides it otherwise).
+struct ProgressBar(indicatif::ProgressBar);
+
+impl ProgressBar {
+    fn new() -> ProgressBar {
+        let pb = indicatif::ProgressBar::new(0);
+        pb.set_style(
+            indicatif::ProgressStyle::with_template("{bar:40} {pos}/{len} tiles {elapsed}")
+                .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
+        );
+        ProgressBar(pb)
+    }
 }
 
-/// Writes the run's statistics as JSON, atomically.
-pub fn write_stats(path: &Path, stats: &RunStats) -> Result<()> {
-    write_atomically(path, |w| {
-        serde_json::to_writer_pretty(&mut *w, stats)?;
-        std::io::Write::write_all(w, b"\n")?;
-        Ok(())
-    })
+impl Progress for ProgressBar {
+    fn pass(&self, tiles: u64) {
+        self.0.set_length(tiles);
+        self.0.set_position(0);
+    }
+    fn tile_done(&self) {
+        self.0.inc(1);
+    }
 }
 
 #[cfg(test)]

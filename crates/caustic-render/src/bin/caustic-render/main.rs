@@ -2,12 +2,14 @@
 
 use std::path::PathBuf;
 
-use anyhow::{Result, bail};
+mod run;
+
+use anyhow::{Context, Result, bail};
 use caustic_render::estimate::Filter;
-use caustic_render::run::{CameraChoice, Options, run, write_stats};
 use caustic_render::view::Adaptive;
 use caustic_render::whitted::TraceSettings;
 use clap::{Parser, ValueEnum};
+use run::{CameraChoice, Options, run};
 
 #[derive(Clone, Copy, Debug, ValueEnum)]
 enum FilterArg {
@@ -151,11 +153,10 @@ fn parse_exposure(s: &str) -> Result<Exposure, String> {
     }
 }
 
-fn main() {
-    if let Err(e) = real_main() {
-        eprintln!("caustic-render: error: {e:#}");
-        std::process::exit(1);
-    }
+const TOOL: &str = "caustic-render";
+
+fn main() -> std::process::ExitCode {
+    tool_support::finish(TOOL, real_main())
 }
 
 fn real_main() -> Result<()> {
@@ -189,9 +190,15 @@ fn real_main() -> Result<()> {
     opts.exposure = cli.exposure.0;
     opts.force = cli.force;
     opts.seed = cli.seed;
-    let stats = run(&opts, |line| eprintln!("{line}"))?;
+    opts.stats = cli.stats.clone();
+    let stats = run(&opts, |line| eprintln!("{TOOL}: {line}"))?;
     if let Some(path) = &cli.stats {
-        write_stats(path, &stats)?;
+        tool_support::write_json(path, &stats).with_context(|| {
+            format!(
+                "the images were written, but not the statistics {}",
+                path.display()
+            )
+        })?;
     }
     Ok(())
 }
