@@ -2,8 +2,10 @@
 
 use glam::{DVec3, Vec3};
 
+use crate::revolve::revolve;
 use crate::shapes::{annulus, cylinder, quad, uv_sphere};
-use crate::{MaterialSpec, ObjectSpec, SceneSpec};
+use crate::snifter::SNIFTER;
+use crate::{CameraSpec, MaterialSpec, ObjectSpec, SceneSpec, Volume, sand};
 
 /// Receiver variants: the Lambertian one, then Schlick at these sigmas.
 pub const SIGMAS: [(&str, f32); 4] = [("s1", 1.0), ("s0.3", 0.3), ("s0.1", 0.1), ("s0.03", 0.03)];
@@ -19,6 +21,18 @@ fn floor(half: f64, material: MaterialSpec) -> ObjectSpec {
         ),
         material,
         double_sided: true,
+    }
+}
+
+/// The one camera of the scenes that have one: named "Camera", yfov 45 degrees.
+fn camera(eye: Vec3, look_at: Vec3, width: u32, height: u32) -> CameraSpec {
+    CameraSpec {
+        name: "Camera".into(),
+        eye,
+        look_at,
+        yfov_degrees: 45.0,
+        width,
+        height,
     }
 }
 
@@ -58,15 +72,50 @@ pub fn mirror(name: &str, floor_material: MaterialSpec) -> SceneSpec {
         ],
         light_position: Vec3::new(-0.5, 0.5, 0.0),
         light_w_per_sr: 1.0,
-        eye: Vec3::new(1.8, 1.6, 1.6),
-        look_at: Vec3::new(-0.3, 0.0, 0.0),
-        yfov_degrees: 45.0,
-        width: 512,
-        height: 384,
+        cameras: vec![camera(
+            Vec3::new(1.8, 1.6, 1.6),
+            Vec3::new(-0.3, 0.0, 0.0),
+            512,
+            384,
+        )],
     }
 }
 
-pub fn ring(name: &str, sigma: Option<f32>) -> SceneSpec {
+/// The ring's views: SCENES.md's camera first, then seven more around the ring at other
+/// heights and distances, every one seeing the floor inside the ring (one map, eight views).
+fn ring_cameras() -> Vec<CameraSpec> {
+    let mut v = vec![camera(
+        Vec3::new(0.0, 2.4, 1.8),
+        Vec3::new(0.0, 0.0, 0.1),
+        640,
+        480,
+    )];
+    // (azimuth in degrees from +x towards +z, horizontal distance, height, look-at x, z).
+    let around: [(f64, f64, f64, f32, f32); 7] = [
+        (0.0, 1.9, 1.7, -0.1, 0.0),
+        (45.0, 1.6, 2.8, 0.0, 0.0),
+        (135.0, 2.1, 1.9, 0.0, 0.0),
+        (180.0, 1.9, 2.0, 0.1, 0.0),
+        (225.0, 1.2, 3.2, 0.0, 0.0),
+        (270.0, 2.0, 1.6, 0.0, 0.05),
+        (300.0, 0.4, 2.6, 0.0, 0.0),
+    ];
+    for (k, (azimuth, distance, height, x, z)) in around.into_iter().enumerate() {
+        let (s, c) = azimuth.to_radians().sin_cos();
+        v.push(CameraSpec {
+            name: format!("Camera{}", k + 1),
+            eye: DVec3::new(distance * c, height, distance * s).as_vec3(),
+            look_at: Vec3::new(x, 0.0, z),
+            yfov_degrees: 45.0,
+            width: 640,
+            height: 480,
+        });
+    }
+    v
+}
+
+/// The ring scene; `views`: the eight cameras of [`ring_cameras`], else SCENES.md's one.
+pub fn ring(name: &str, sigma: Option<f32>, views: bool) -> SceneSpec {
     let mut black = cylinder(1.02, 0.0, 0.4, 512, false);
     black.extend(&annulus(1.0, 1.02, 0.4, 512, true));
     SceneSpec {
@@ -93,11 +142,11 @@ pub fn ring(name: &str, sigma: Option<f32>) -> SceneSpec {
         ],
         light_position: Vec3::new(-0.9, 0.5, 0.0),
         light_w_per_sr: 5.0,
-        eye: Vec3::new(0.0, 2.4, 1.8),
-        look_at: Vec3::new(0.0, 0.0, 0.1),
-        yfov_degrees: 45.0,
-        width: 640,
-        height: 480,
+        cameras: if views {
+            ring_cameras()
+        } else {
+            ring_cameras().into_iter().take(1).collect()
+        },
     }
 }
 
@@ -109,24 +158,95 @@ pub fn sphere(name: &str, sigma: Option<f32>) -> SceneSpec {
             ObjectSpec {
                 name: "Glass".into(),
                 mesh: uv_sphere(DVec3::new(0.0, 0.55, 0.0), 0.5, 128, 256),
-                material: MaterialSpec::Glass {
-                    name: "Glass".into(),
-                    ior: 1.5,
-                },
+                material: MaterialSpec::glass("Glass", 1.5),
                 double_sided: true,
             },
         ],
         light_position: Vec3::new(-2.0, 1.85, -0.75),
         light_w_per_sr: 20.0,
-        eye: Vec3::new(0.0, 1.8, 3.0),
-        look_at: Vec3::new(0.3, 0.2, 0.0),
-        yfov_degrees: 45.0,
-        width: 640,
-        height: 480,
+        cameras: vec![camera(
+            Vec3::new(0.0, 1.8, 3.0),
+            Vec3::new(0.3, 0.2, 0.0),
+            640,
+            480,
+        )],
     }
 }
 
-/// Every canonical scene: mirror, mirror-schlick, ring and its variants, sphere and its variants.
+/// The cognac scene with `cells` x `cells` quads of sand (the canonical one has
+/// [`sand::CELLS`]).
+pub fn cognac(name: &str, cells: u32) -> SceneSpec {
+    let s = SNIFTER;
+    // The foot sits in the sand: its bottom 1 mm under the level patch it stands on.
+    let base = DVec3::new(0.0, sand::level() - 0.001, 0.0);
+    SceneSpec {
+        name: name.into(),
+        objects: vec![
+            ObjectSpec {
+                name: "Sand".into(),
+                mesh: sand::mesh(cells),
+                material: MaterialSpec::Schlick {
+                    name: "Sand".into(),
+                    color: 1.0,
+                    sigma: 0.4,
+                },
+                double_sided: true,
+            },
+            ObjectSpec {
+                name: "Snifter".into(),
+                mesh: revolve(&s.glass(1), 256, base),
+                material: MaterialSpec::Glass {
+                    name: "Glass".into(),
+                    ior: 1.5,
+                    priority: 2,
+                    volume: None,
+                },
+                double_sided: true,
+            },
+            ObjectSpec {
+                name: "Cognac".into(),
+                mesh: revolve(&s.cognac(1), 256, base),
+                material: MaterialSpec::Glass {
+                    name: "Cognac".into(),
+                    ior: 1.36,
+                    priority: 1,
+                    volume: Some(COGNAC_VOLUME),
+                },
+                double_sided: true,
+            },
+        ],
+        light_position: Vec3::new(-0.45, 0.6, -0.3),
+        light_w_per_sr: 2.0,
+        cameras: vec![
+            CameraSpec {
+                name: "wide".into(),
+                eye: Vec3::new(0.26, 0.28, 0.4),
+                look_at: Vec3::new(0.04, 0.04, 0.02),
+                yfov_degrees: 38.0,
+                width: 640,
+                height: 480,
+            },
+            CameraSpec {
+                name: "caustic".into(),
+                eye: Vec3::new(0.24, 0.16, 0.24),
+                look_at: Vec3::new(0.06, 0.0, 0.045),
+                yfov_degrees: 32.0,
+                width: 640,
+                height: 480,
+            },
+        ],
+    }
+}
+
+/// The cognac's amber: white light keeps (0.9, 0.45, 0.15) of itself over 2 cm.
+pub const COGNAC_VOLUME: Volume = Volume {
+    attenuation_color: Vec3::new(0.9, 0.45, 0.15),
+    attenuation_distance: 0.02,
+    thickness: 0.03,
+};
+
+/// Every canonical scene: mirror, mirror-schlick, ring and its variants, sphere and its variants,
+/// cognac.
 pub fn canonical() -> Vec<SceneSpec> {
     let mut v = vec![
         mirror(
@@ -144,12 +264,12 @@ pub fn canonical() -> Vec<SceneSpec> {
                 sigma: 0.2,
             },
         ),
-        ring("ring", None),
+        ring("ring", None, true),
     ];
     v.extend(
         SIGMAS
             .iter()
-            .map(|(s, sigma)| ring(&format!("ring-{s}"), Some(*sigma))),
+            .map(|(s, sigma)| ring(&format!("ring-{s}"), Some(*sigma), false)),
     );
     v.push(sphere("sphere", None));
     v.extend(
@@ -157,5 +277,6 @@ pub fn canonical() -> Vec<SceneSpec> {
             .iter()
             .map(|(s, sigma)| sphere(&format!("sphere-{s}"), Some(*sigma))),
     );
+    v.push(cognac("cognac", sand::CELLS));
     v
 }

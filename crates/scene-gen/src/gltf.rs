@@ -8,7 +8,7 @@ use glam::{Mat3, Quat, Vec3};
 use serde_json::{Map, Value, json};
 
 use crate::json::{num, nums};
-use crate::{MaterialSpec, SceneSpec};
+use crate::{CameraSpec, MaterialSpec, SceneSpec};
 
 /// Candela per W/sr (SCENES.md: radiant intensity = intensity x colour / 683).
 pub const LUMENS_PER_WATT: f32 = 683.0;
@@ -42,11 +42,18 @@ fn material_json(m: &MaterialSpec, double_sided: bool) -> Value {
             "name": name,
             "pbrMetallicRoughness": {"baseColorFactor": grey(*color), "metallicFactor": 0},
         }),
-        MaterialSpec::Schlick { name, color, sigma } => json!({
-            "name": name,
-            "pbrMetallicRoughness": {"baseColorFactor": grey(*color), "metallicFactor": 0},
-            "extras": {"schlick_sigma": num(*sigma)},
-        }),
+        MaterialSpec::Schlick { name, color, sigma } => {
+            let mut pbr = Map::new();
+            if *color != 1.0 {
+                pbr.insert("baseColorFactor".into(), grey(*color));
+            }
+            pbr.insert("metallicFactor".into(), json!(0));
+            json!({
+                "name": name,
+                "pbrMetallicRoughness": pbr,
+                "extras": {"schlick_sigma": num(*sigma)},
+            })
+        }
         // metallicFactor 1 is the default and so omitted, as Blender does.
         MaterialSpec::Mirror { name, reflectance } => {
             let mut pbr = Map::new();
@@ -60,14 +67,32 @@ fn material_json(m: &MaterialSpec, double_sided: bool) -> Value {
             "name": name,
             "pbrMetallicRoughness": {"baseColorFactor": grey(0.0), "metallicFactor": 0},
         }),
-        MaterialSpec::Glass { name, ior } => json!({
-            "name": name,
-            "pbrMetallicRoughness": {"metallicFactor": 0, "roughnessFactor": 0},
-            "extensions": {
-                "KHR_materials_transmission": {"transmissionFactor": 1},
-                "KHR_materials_ior": {"ior": num(*ior)},
-            },
-        }),
+        MaterialSpec::Glass {
+            name,
+            ior,
+            priority,
+            volume,
+        } => {
+            let mut v = json!({
+                "name": name,
+                "pbrMetallicRoughness": {"metallicFactor": 0, "roughnessFactor": 0},
+                "extensions": {
+                    "KHR_materials_transmission": {"transmissionFactor": 1},
+                    "KHR_materials_ior": {"ior": num(*ior)},
+                },
+            });
+            if *priority != 0 {
+                v["extras"] = json!({ "priority": priority });
+            }
+            if let Some(vol) = volume {
+                v["extensions"]["KHR_materials_volume"] = json!({
+                    "attenuationColor": nums(&vol.attenuation_color.to_array()),
+                    "attenuationDistance": num(vol.attenuation_distance),
+                    "thicknessFactor": num(vol.thickness),
+                });
+            }
+            v
+        }
     };
     if double_sided {
         v["doubleSided"] = json!(true);
@@ -103,6 +128,8 @@ pub fn document(spec: &SceneSpec) -> (Value, Vec<u8>) {
         };
         let pos_view = view(&mut bin, &f32s(&m.positions), ARRAY_BUFFER);
         let nrm_view = view(&mut bin, &f32s(&m.normals), ARRAY_BUFFER);
+        let col_view =
+            (!m.colors.is_empty()).then(|| view(&mut bin, &f32s(&m.colors), ARRAY_BUFFER));
         let small = m.positions.len() <= u16::MAX as usize;
         let idx_bytes: Vec<u8> = if small {
             m.indices
@@ -131,21 +158,31 @@ pub fn document(spec: &SceneSpec) -> (Value, Vec<u8>) {
             "componentType": if small { UNSIGNED_SHORT } else { UNSIGNED_INT },
             "count": m.indices.len(), "type": "SCALAR",
         }));
+        let mut attributes = json!({"POSITION": a, "NORMAL": a + 1});
+        if let Some(col_view) = col_view {
+            attributes["COLOR_0"] = json!(accessors.len());
+            accessors.push(json!({
+                "bufferView": col_view, "componentType": FLOAT, "count": m.colors.len(),
+                "type": "VEC3",
+            }));
+        }
         materials.push(material_json(&o.material, o.double_sided));
         meshes.push(json!({
             "name": o.name,
             "primitives": [{
-                "attributes": {"POSITION": a, "NORMAL": a + 1},
+                "attributes": attributes,
                 "indices": a + 2, "material": k, "mode": 4,
             }],
         }));
         nodes.push(json!({"name": o.name, "mesh": k}));
     }
-    let rotation = look_at_rotation(spec.eye, spec.look_at);
-    nodes.push(json!({
-        "name": "Camera", "camera": 0,
-        "translation": nums(&spec.eye.to_array()), "rotation": nums(&rotation.to_array()),
-    }));
+    for (k, c) in spec.cameras.iter().enumerate() {
+        let rotation = look_at_rotation(c.eye, c.look_at);
+        nodes.push(json!({
+            "name": c.name, "camera": k,
+            "translation": nums(&c.eye.to_array()), "rotation": nums(&rotation.to_array()),
+        }));
+    }
     nodes.push(json!({
         "name": "Light",
         "translation": nums(&spec.light_position.to_array()),
@@ -159,6 +196,17 @@ pub fn document(spec: &SceneSpec) -> (Value, Vec<u8>) {
     {
         used.extend(["KHR_materials_ior", "KHR_materials_transmission"]);
     }
+    if spec.objects.iter().any(|o| {
+        matches!(
+            o.material,
+            MaterialSpec::Glass {
+                volume: Some(_),
+                ..
+            }
+        )
+    }) {
+        used.push("KHR_materials_volume");
+    }
     let doc = json!({
         "asset": {"version": "2.0", "generator": "caustics scene-gen"},
         "extensionsUsed": used,
@@ -170,15 +218,7 @@ pub fn document(spec: &SceneSpec) -> (Value, Vec<u8>) {
         "scene": 0,
         "scenes": [{"name": spec.name, "nodes": (0..nodes.len()).collect::<Vec<_>>()}],
         "nodes": nodes,
-        "cameras": [{
-            "name": "Camera", "type": "perspective",
-            "perspective": {
-                "yfov": num(spec.yfov_degrees.to_radians()),
-                "aspectRatio": num(spec.width as f32 / spec.height as f32),
-                "znear": num(0.01),
-            },
-            "extras": {"width": spec.width, "height": spec.height},
-        }],
+        "cameras": spec.cameras.iter().map(camera_json).collect::<Vec<_>>(),
         "materials": materials,
         "meshes": meshes,
         "accessors": accessors,
@@ -186,6 +226,18 @@ pub fn document(spec: &SceneSpec) -> (Value, Vec<u8>) {
         "buffers": [{"uri": format!("{}.bin", spec.name), "byteLength": bin.len()}],
     });
     (doc, bin)
+}
+
+fn camera_json(c: &CameraSpec) -> Value {
+    json!({
+        "name": c.name, "type": "perspective",
+        "perspective": {
+            "yfov": num(c.yfov_degrees.to_radians()),
+            "aspectRatio": num(c.width as f32 / c.height as f32),
+            "znear": num(0.01),
+        },
+        "extras": {"width": c.width, "height": c.height},
+    })
 }
 
 fn write_atomic(path: &Path, bytes: &[u8]) -> std::io::Result<()> {

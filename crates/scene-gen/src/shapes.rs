@@ -10,18 +10,20 @@ use glam::{DVec3, Vec3};
 pub struct Mesh {
     pub positions: Vec<Vec3>,
     pub normals: Vec<Vec3>,
+    /// Linear RGB vertex colours (COLOR_0), empty when the mesh has none.
+    pub colors: Vec<Vec3>,
     pub indices: Vec<u32>,
 }
 
 impl Mesh {
-    fn vertex(&mut self, p: DVec3, n: DVec3) -> u32 {
+    pub(crate) fn vertex(&mut self, p: DVec3, n: DVec3) -> u32 {
         self.positions.push(p.as_vec3());
         self.normals.push(n.normalize().as_vec3());
         self.positions.len() as u32 - 1
     }
 
     /// Adds a triangle, wound so its face normal agrees with its vertex normals.
-    fn triangle(&mut self, a: u32, b: u32, c: u32) {
+    pub(crate) fn triangle(&mut self, a: u32, b: u32, c: u32) {
         let p = |i: u32| self.positions[i as usize].as_dvec3();
         let n = |i: u32| self.normals[i as usize].as_dvec3();
         let face = (p(b) - p(a)).cross(p(c) - p(a));
@@ -36,11 +38,17 @@ impl Mesh {
         self.indices.len() / 3
     }
 
-    /// Appends another mesh.
+    /// Appends another mesh (both with vertex colours or both without).
     pub fn extend(&mut self, other: &Mesh) {
+        assert_eq!(
+            self.colors.is_empty(),
+            other.colors.is_empty(),
+            "vertex colours on both meshes or on neither"
+        );
         let base = self.positions.len() as u32;
         self.positions.extend(&other.positions);
         self.normals.extend(&other.normals);
+        self.colors.extend(&other.colors);
         self.indices.extend(other.indices.iter().map(|i| i + base));
     }
 }

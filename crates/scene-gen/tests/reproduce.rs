@@ -16,7 +16,7 @@ fn generator_reproduces_the_committed_scenes_byte_for_byte() {
         String::from_utf8_lossy(&status.stderr)
     );
     let specs = scene_gen::canonical();
-    assert_eq!(specs.len(), 12);
+    assert_eq!(specs.len(), 13);
     for spec in specs {
         for ext in ["gltf", "bin"] {
             let name = format!("{}.{ext}", spec.name);
@@ -50,15 +50,87 @@ fn every_scene_loads_with_the_scene_library_and_means_what_scenes_md_says() {
                 < 1e-6
         );
         assert!((l.position - spec.light_position).length() < 1e-6);
-        let c = &s.cameras[0];
-        assert_eq!((c.width, c.height), (spec.width, spec.height));
-        assert!((c.position - spec.eye).length() < 1e-6);
-        // The camera looks at the look-at point.
-        let towards = (spec.look_at - spec.eye).normalize();
-        assert!(c.forward().dot(towards) > 1.0 - 1e-6, "{}", spec.name);
-        assert!((c.yfov - 45f32.to_radians()).abs() < 1e-6);
-        assert_eq!(s.specular_objects().len(), 1, "{}", spec.name);
+        assert_eq!(s.cameras.len(), spec.cameras.len(), "{}", spec.name);
+        for (c, cs) in s.cameras.iter().zip(&spec.cameras) {
+            assert_eq!(c.name, cs.name);
+            assert_eq!((c.width, c.height), (cs.width, cs.height));
+            assert!((c.position - cs.eye).length() < 1e-6);
+            // The camera looks at the look-at point.
+            let towards = (cs.look_at - cs.eye).normalize();
+            assert!(c.forward().dot(towards) > 1.0 - 1e-6, "{}", spec.name);
+            assert!((c.yfov - cs.yfov_degrees.to_radians()).abs() < 1e-6);
+        }
+        // Every scene but cognac has one specular object; cognac has the glass and the liquid.
+        let specular = if spec.name == "cognac" { 2 } else { 1 };
+        assert_eq!(s.specular_objects().len(), specular, "{}", spec.name);
     }
+}
+
+#[test]
+fn the_ring_keeps_its_first_camera_and_has_eight_views_of_the_floor_inside_it() {
+    let specs = scene_gen::canonical();
+    let ring = specs.iter().find(|s| s.name == "ring").unwrap();
+    assert_eq!(ring.cameras.len(), 8);
+    let first = &ring.cameras[0];
+    assert_eq!(first.name, "Camera");
+    assert_eq!(first.eye, glam::Vec3::new(0.0, 2.4, 1.8));
+    assert_eq!(first.look_at, glam::Vec3::new(0.0, 0.0, 0.1));
+    assert_eq!((first.width, first.height), (640, 480));
+    // Each view's central ray reaches the floor inside the ring, and so does a good part of
+    // the view (a fifth or more; SCENES.md's first camera: 29%).
+    let tmp = tempfile::tempdir().unwrap();
+    let w = scene_gen::write(ring, tmp.path()).unwrap();
+    let s = scene::Scene::load(&w.gltf).unwrap();
+    let inside = |c: &scene::Camera, px: f32, py: f32| {
+        let ray = c.ray(px * c.width as f32, py * c.height as f32);
+        s.intersect(&ray)
+            .is_some_and(|h| h.position.y.abs() < 1e-6 && h.position.x.hypot(h.position.z) < 1.0)
+    };
+    for c in &s.cameras {
+        assert!(inside(c, 0.5, 0.5), "{}", c.name);
+        let (nx, ny) = (32, 24);
+        let seen = (0..nx * ny)
+            .filter(|k| {
+                let (i, j) = (k % nx, k / nx);
+                inside(
+                    c,
+                    (i as f32 + 0.5) / nx as f32,
+                    (j as f32 + 0.5) / ny as f32,
+                )
+            })
+            .count();
+        assert!(seen * 5 > nx * ny, "{}: {seen} of {}", c.name, nx * ny);
+    }
+}
+
+#[test]
+fn only_and_detail_choose_what_is_written() {
+    let tmp = tempfile::tempdir().unwrap();
+    let run = |args: &[&str]| {
+        std::process::Command::new(env!("CARGO_BIN_EXE_scene-gen"))
+            .arg(tmp.path())
+            .args(args)
+            .output()
+            .unwrap()
+    };
+    assert!(run(&["--only", "mirror"]).status.success());
+    assert!(tmp.path().join("mirror.gltf").exists());
+    assert!(!tmp.path().join("ring.gltf").exists());
+    let o = run(&["--detail", "20"]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let s = scene::Scene::load(&tmp.path().join("cognac-detail20.gltf")).unwrap();
+    let committed =
+        scene::Scene::load(&Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenes/cognac.gltf"))
+            .unwrap();
+    // The same glass and liquid over 2 x 20^2 sand triangles.
+    assert_eq!(
+        s.triangle_count(),
+        committed.triangle_count() - 2 * 256 * 256 + 2 * 20 * 20
+    );
+    assert!(!tmp.path().join("cognac.gltf").exists());
+    let bad = run(&["--detail", "0"]);
+    assert!(!bad.status.success());
+    assert!(String::from_utf8_lossy(&bad.stderr).contains("--detail"));
 }
 
 #[test]
