@@ -228,9 +228,9 @@ pub fn cognac(name: &str, cells: u32) -> SceneSpec {
             },
             CameraSpec {
                 name: "caustic".into(),
-                eye: Vec3::new(0.24, 0.16, 0.24),
-                look_at: Vec3::new(0.06, 0.0, 0.045),
-                yfov_degrees: 32.0,
+                eye: Vec3::new(0.2, 0.14, 0.2),
+                look_at: Vec3::new(0.05, 0.0, 0.035),
+                yfov_degrees: 22.0,
                 width: 640,
                 height: 480,
             },
