@@ -36,6 +36,7 @@
 mod bvh;
 pub mod camera;
 pub mod dielectric;
+pub mod differential;
 mod error;
 mod geometry;
 pub mod lambert;
@@ -53,6 +54,7 @@ pub mod texture;
 mod watertight;
 
 pub use camera::Camera;
+pub use differential::{Footprint, RayDifferential};
 pub use error::SceneError;
 pub use geometry::TriangleDesc;
 pub use light::{Light, LightKind};

@@ -33,6 +33,8 @@ pub struct Hit {
     pub color: Vec3,
     /// Absolute floating-point error bound of `position`, used by [`Hit::spawn`].
     pub error: f32,
+    /// The triangle's index in the scene's internal (BVH) order.
+    pub(crate) triangle: u32,
 }
 
 impl Hit {
@@ -299,7 +301,45 @@ impl Scene {
             material: packed.material,
             color,
             error: packed.error,
+            triangle: id,
         }
+    }
+
+    /// The derivatives of the unit shading normal at `hit` along the surface displacements
+    /// `dp` (e.g. a ray differential's, per pixel): zero for a flat triangle. They are what
+    /// makes a smooth-shaded mirror or lens focus ray differentials as it focuses light.
+    pub fn shading_normal_derivatives(&self, hit: &Hit, dp: [Vec3; 2]) -> [Vec3; 2] {
+        let g = &self.geometry;
+        let i = hit.triangle as usize;
+        let Some(packed) = g.triangles.get(i) else {
+            return [Vec3::ZERO; 2];
+        };
+        if packed.flags & geometry::SMOOTH == 0 {
+            return [Vec3::ZERO; 2];
+        }
+        let n = &g.shading[i];
+        let tri = &packed.tri;
+        let (t0, t1, t2) = (tri.vertex(0), tri.vertex(1), tri.vertex(2));
+        let e1 = Vec3::from(t1 - t0) * g.unscale;
+        let e2 = Vec3::from(t2 - t0) * g.unscale;
+        let (g11, g12, g22) = (e1.dot(e1), e1.dot(e2), e2.dot(e2));
+        let det = g11 * g22 - g12 * g12;
+        let (u, v) = (hit.barycentrics.x, hit.barycentrics.y);
+        let interpolated = n[0] * (1.0 - u - v) + n[1] * u + n[2] * v;
+        let len = interpolated.length();
+        if !(det > 0.0 && len > 0.0) {
+            return [Vec3::ZERO; 2];
+        }
+        let ns = interpolated / len;
+        dp.map(|d| {
+            // The barycentric change of the displacement (least squares in the plane).
+            let (r1, r2) = (d.dot(e1), d.dot(e2));
+            let du = (g22 * r1 - g12 * r2) / det;
+            let dv = (g11 * r2 - g12 * r1) / det;
+            let dn = (n[1] - n[0]) * du + (n[2] - n[0]) * dv;
+            let out = (dn - ns * ns.dot(dn)) / len;
+            if out.is_finite() { out } else { Vec3::ZERO }
+        })
     }
 
     /// The base-colour texture of `material` at the barycentrics (w, u, v) of triangle `i`

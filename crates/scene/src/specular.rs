@@ -15,6 +15,7 @@
 
 use glam::Vec3;
 
+use crate::RayDifferential;
 use crate::dielectric::{fresnel, refract};
 use crate::medium::{Interface, Medium, MediumStack};
 use crate::{Hit, Material, reflect};
@@ -35,6 +36,49 @@ pub struct Branch {
     /// eta_i / eta_t for a refraction (which crosses into [`Boundary::through`]); None for a
     /// reflection.
     pub eta: Option<f32>,
+}
+
+impl Branch {
+    /// The ray differential of this branch (Igehy 1999) for a ray that arrived along unit `d`
+    /// with `at_hit` its differential at the hit (derivatives of the hit point and of `d`), and
+    /// `dn` the derivatives of the unit shading normal along `at_hit.dp` (see
+    /// `Scene::shading_normal_derivatives`; not used when the branch took the geometric normal,
+    /// which does not vary over a triangle). None when it is not finite (a refraction at the
+    /// critical angle).
+    pub fn differential(
+        &self,
+        d: Vec3,
+        at_hit: &RayDifferential,
+        hit: &Hit,
+        dn: [Vec3; 2],
+    ) -> Option<RayDifferential> {
+        let n = self.normal;
+        // The derivatives of the normal this branch used, which may be the flipped one.
+        let dn = if !self.shading {
+            [Vec3::ZERO; 2]
+        } else if n.dot(hit.shading_normal) < 0.0 {
+            dn.map(|v| -v)
+        } else {
+            dn
+        };
+        let dd = match self.eta {
+            None => [0, 1].map(|i| {
+                let ddn = at_hit.dd[i].dot(n) + d.dot(dn[i]);
+                at_hit.dd[i] - 2.0 * (d.dot(n) * dn[i] + ddn * n)
+            }),
+            Some(eta) => {
+                let cos_i = -d.dot(n);
+                let cos_t = -self.direction.dot(n);
+                [0, 1].map(|i| {
+                    let dcos_i = -(at_hit.dd[i].dot(n) + d.dot(dn[i]));
+                    let dcos_t = eta * eta * cos_i * dcos_i / cos_t;
+                    eta * at_hit.dd[i] + (eta * dcos_i - dcos_t) * n + (eta * cos_i - cos_t) * dn[i]
+                })
+            }
+        };
+        let out = RayDifferential { dp: at_hit.dp, dd };
+        out.is_finite().then_some(out)
+    }
 }
 
 /// What a specular surface does to an arriving ray.
@@ -209,6 +253,7 @@ mod tests {
             material,
             color: Vec3::ONE,
             error: 0.0,
+            triangle: 0,
         }
     }
 
