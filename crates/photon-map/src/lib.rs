@@ -39,6 +39,7 @@ mod nearest;
 mod photon;
 mod rgbe;
 mod unbalanced;
+mod within;
 
 pub use balance::{balance, balance_bucketed, heap_to_inorder, left_subtree_size};
 pub use build::{Input, MapBuild, build_map};
@@ -55,3 +56,4 @@ pub use nearest::{NearestPhotons, brute_force, dist2};
 pub use photon::{AXIS_LEAF, AXIS_MASK, Photon};
 pub use rgbe::{decode_rgbe, encode_rgbe, encode_rgbe_dithered};
 pub use unbalanced::build_unbalanced;
+pub use within::RangeSearch;

@@ -262,7 +262,7 @@ impl PhotonMap {
         }
     }
 
-    fn links(&self) -> &[[u32; 2]] {
+    pub(crate) fn links(&self) -> &[[u32; 2]] {
         match &self.storage {
             Storage::Mapped { mmap, links, .. } => bytemuck::cast_slice(&mmap[links.clone()]),
             Storage::Owned { links, .. } => links,

@@ -247,7 +247,7 @@ pub(crate) fn locate_heap(photons: &[Photon], x: [f32; 3], np: &mut NearestPhoto
 
 /// Asks the cache for the line holding `p` (a hint: never faults, whatever the address).
 #[inline(always)]
-fn prefetch<T>(p: *const T) {
+pub(crate) fn prefetch<T>(p: *const T) {
     #[cfg(target_arch = "x86_64")]
     // SAFETY: a prefetch is only a hint; it reads nothing and cannot fault, even for an
     // address outside any allocation (SSE is part of the x86_64 baseline).
@@ -261,7 +261,7 @@ fn prefetch<T>(p: *const T) {
 /// Prefetches what the bucketed search reads first in range `[lo, hi)`: its median photon
 /// (which may straddle two lines), or the whole bucket if the range is a leaf.
 #[inline(always)]
-fn prefetch_range(photons: &[Photon], bucket: usize, lo: usize, hi: usize) {
+pub(crate) fn prefetch_range(photons: &[Photon], bucket: usize, lo: usize, hi: usize) {
     let base = photons.as_ptr();
     if hi - lo > bucket {
         let mid = base.wrapping_add(lo + (hi - lo) / 2);
@@ -281,7 +281,7 @@ fn prefetch_range(photons: &[Photon], bucket: usize, lo: usize, hi: usize) {
     }
 }
 
-/// Search of the bucketed in-order layout (see [`crate::Contents::Map(TreeLayout::Bucketed)`]).
+/// Search of the bucketed in-order layout (see [`crate::TreeLayout::Bucketed`]).
 ///
 /// The layout is implicit, so the nodes a descent may read next are known before the
 /// comparisons that choose among them: both children of each node are prefetched as soon as
@@ -355,7 +355,7 @@ pub(crate) fn locate_bucketed(
 /// the photon lies beyond (float subtraction is monotonic, so |offset| <= |x - p| per axis),
 /// and the squares are summed in dist2's order. So pruning by it stays exact.
 #[inline(always)]
-fn cell_dist2(off: [f32; 3]) -> f32 {
+pub(crate) fn cell_dist2(off: [f32; 3]) -> f32 {
     off[0] * off[0] + off[1] * off[1] + off[2] * off[2]
 }
 
@@ -401,18 +401,18 @@ pub(crate) fn locate_linked(
 }
 
 #[cfg(test)]
-mod tests {
+pub(crate) mod tests {
     use super::*;
     use crate::PhotonMap;
     use glam::Vec3;
     use proptest::prelude::*;
 
-    fn photon(p: [f32; 3]) -> Photon {
+    pub(crate) fn photon(p: [f32; 3]) -> Photon {
         Photon::new(Vec3::from_array(p), Vec3::ONE, Vec3::Y)
     }
 
     /// Point sets: uniform, planar (y = 0), clustered, duplicate-heavy.
-    fn point_set() -> impl Strategy<Value = Vec<[f32; 3]>> {
+    pub(crate) fn point_set() -> impl Strategy<Value = Vec<[f32; 3]>> {
         let coord = -2.0f32..2.0;
         let uniform = prop::collection::vec([coord.clone(), coord.clone(), coord.clone()], 0..400);
         let planar = prop::collection::vec(
