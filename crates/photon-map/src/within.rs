@@ -34,7 +34,7 @@ impl PhotonMap {
         scratch: &mut RangeSearch,
         mut visit: impl FnMut(&Photon, f32),
     ) {
-        if !(max_dist2 > 0.0) {
+        if max_dist2.is_nan() || max_dist2 <= 0.0 {
             return;
         }
         let photons = self.photons();
