@@ -44,14 +44,61 @@ pub enum Filter {
     Cone { k: f32 },
 }
 
+/// Which region of the receiver an estimate averages over.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Kernel {
+    /// The paper's: the disc of the N nearest photons (at most R), per eye sample.
+    Knn,
+    /// The pixel's footprint (ray differentials), once per pixel per eye path: the pixel's
+    /// box-filtered radiance. Where the footprint is unusable (degenerate, or wider than R),
+    /// the paper's disc.
+    Footprint,
+    /// The larger of the footprint and the disc holding `min_photons` photons, that disc
+    /// never wider than `max_blur` footprints: the footprint wherever it holds enough photons,
+    /// so it converges to the footprint estimate as photons accumulate (the default).
+    Auto,
+}
+
 /// The parameters of the estimate.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct EstimateSettings {
-    /// N: the number of photons the estimate wants.
+    pub kernel: Kernel,
+    /// N: the number of photons the paper's estimate wants.
     pub nearest: usize,
     /// R: the largest search radius.
     pub max_radius: f32,
+    /// The photon weighting of the paper's disc.
     pub filter: Filter,
+    /// N_min of the `Auto` kernel: below this many photons in the footprint, the disc holding
+    /// N_min photons is used if it is larger.
+    pub min_photons: usize,
+    /// The `Auto` kernel's disc is at most this many footprint radii (the radius of the disc
+    /// of the footprint's area) wide: the blur is bounded in pixels, and light does not reach
+    /// across walls thicker than that.
+    pub max_blur: f32,
+}
+
+impl EstimateSettings {
+    /// The paper's estimate: the N nearest photons within R, every photon weighing one.
+    pub fn knn(nearest: usize, max_radius: f32) -> EstimateSettings {
+        EstimateSettings {
+            kernel: Kernel::Knn,
+            nearest,
+            max_radius,
+            filter: Filter::None,
+            min_photons: 32,
+            max_blur: 4.0,
+        }
+    }
+
+    /// Photons a query of the disc can ask for.
+    pub fn disc_photons(&self) -> usize {
+        match self.kernel {
+            Kernel::Auto => self.min_photons,
+            Kernel::Knn | Kernel::Footprint => self.nearest,
+        }
+        .max(1)
+    }
 }
 
 /// The result of one estimate, with what the statistics report.
@@ -158,9 +205,8 @@ mod tests {
 
     fn settings(n: usize, r: f32, filter: Filter) -> EstimateSettings {
         EstimateSettings {
-            nearest: n,
-            max_radius: r,
             filter,
+            ..EstimateSettings::knn(n, r)
         }
     }
 

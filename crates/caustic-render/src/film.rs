@@ -29,13 +29,18 @@ impl Sample {
     }
 }
 
-/// Sum of the finite samples of one pixel.
+/// Sum of the finite samples of one pixel: the eye samples, and the eye paths that estimate the
+/// caustic once for the whole pixel over its footprint (with the footprint kernels).
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct PixelSum {
     pub direct: Vec3,
     pub caustic: Vec3,
     pub specular: Vec3,
     pub samples: u32,
+    /// The per-pixel caustic paths: their caustic, its part through a specular bounce, count.
+    pub pixel_caustic: Vec3,
+    pub pixel_specular: Vec3,
+    pub pixel_paths: u32,
 }
 
 impl PixelSum {
@@ -52,24 +57,43 @@ impl PixelSum {
         true
     }
 
+    /// Adds the caustic of a per-pixel caustic path (its direct term was not gathered); a
+    /// non-finite one is dropped and `false` returned.
+    pub fn add_pixel_path(&mut self, s: &Sample) -> bool {
+        if !s.is_finite() {
+            return false;
+        }
+        self.pixel_caustic += s.caustic;
+        self.pixel_specular += s.specular;
+        self.pixel_paths += 1;
+        true
+    }
+
     pub fn merge(&mut self, other: &PixelSum) {
         self.direct += other.direct;
         self.caustic += other.caustic;
         self.specular += other.specular;
         self.samples += other.samples;
+        self.pixel_caustic += other.pixel_caustic;
+        self.pixel_specular += other.pixel_specular;
+        self.pixel_paths += other.pixel_paths;
     }
 
-    /// The pixel's mean sample.
+    /// The pixel's mean: of the eye samples, plus the mean of the per-pixel caustic paths.
     pub fn mean(&self) -> Sample {
-        if self.samples == 0 {
-            return Sample::default();
+        let mut m = Sample::default();
+        if self.samples > 0 {
+            let inv = 1.0 / self.samples as f32;
+            m.direct = self.direct * inv;
+            m.caustic = self.caustic * inv;
+            m.specular = self.specular * inv;
         }
-        let inv = 1.0 / self.samples as f32;
-        Sample {
-            direct: self.direct * inv,
-            caustic: self.caustic * inv,
-            specular: self.specular * inv,
+        if self.pixel_paths > 0 {
+            let inv = 1.0 / self.pixel_paths as f32;
+            m.caustic += self.pixel_caustic * inv;
+            m.specular += self.pixel_specular * inv;
         }
+        m
     }
 }
 

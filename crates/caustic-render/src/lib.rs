@@ -3,7 +3,9 @@
 //! light with shadow rays, and the caustic radiance estimate with the receiver's BRDF evaluated
 //! for each photon's own incoming direction.
 //!
-//! - [`estimate`]: the radiance estimate (N nearest within R, optional cone filter).
+//! - [`estimate`]: the paper's radiance estimate (N nearest within R, optional cone filter);
+//!   [`caustic`]: the kernel (the paper's disc, the pixel's footprint, or the larger of the
+//!   footprint and a small disc) and the map searches.
 //! - [`whitted`]: the integrator (mirrors, dielectrics with Fresnel, Beer's law, nested media).
 //! - [`view`], [`sampling`], [`adaptive`]: stratified jittered and adaptive pixel sampling.
 //! - [`film`]: the layers and what they mean; [`output`]: one-part EXR and PNG, written atomically.
@@ -30,6 +32,7 @@
 //! ```
 
 pub mod adaptive;
+pub mod caustic;
 pub mod closed_form;
 pub mod estimate;
 pub mod film;
@@ -39,5 +42,5 @@ pub mod stats;
 pub mod view;
 pub mod whitted;
 
-pub use estimate::{Estimate, EstimateSettings, Filter, PhotonSample, radiance_estimate};
+pub use estimate::{Estimate, EstimateSettings, Filter, Kernel, PhotonSample, radiance_estimate};
 pub use film::{Layers, Sample};

@@ -8,6 +8,8 @@ use serde::Serialize;
 pub struct Counters {
     /// Eye rays (one per sample).
     pub eye_rays: u64,
+    /// Eye paths that gather only the caustic, once per pixel over its footprint.
+    pub caustic_paths: u64,
     /// Reflection and refraction rays spawned at mirrors and dielectrics.
     pub specular_rays: u64,
     /// Shadow rays towards the lights.
@@ -25,11 +27,16 @@ pub struct Counters {
     pub non_finite_samples: u64,
     /// Specular branches cut at the depth limit.
     pub depth_limit_hits: u64,
+    /// Estimates over the pixel's footprint, and over a disc (where the footprint held too
+    /// few photons, or was unusable), in the footprint and auto kernels.
+    pub footprint_estimates: u64,
+    pub disc_estimates: u64,
 }
 
 impl Counters {
     pub fn add(&mut self, o: &Counters) {
         self.eye_rays += o.eye_rays;
+        self.caustic_paths += o.caustic_paths;
         self.specular_rays += o.specular_rays;
         self.shadow_rays += o.shadow_rays;
         self.photon_lookups += o.photon_lookups;
@@ -38,10 +45,12 @@ impl Counters {
         self.radius_sum += o.radius_sum;
         self.non_finite_samples += o.non_finite_samples;
         self.depth_limit_hits += o.depth_limit_hits;
+        self.footprint_estimates += o.footprint_estimates;
+        self.disc_estimates += o.disc_estimates;
     }
 
     pub fn rays_traced(&self) -> u64 {
-        self.eye_rays + self.specular_rays + self.shadow_rays
+        self.eye_rays + self.caustic_paths + self.specular_rays + self.shadow_rays
     }
 
     pub fn mean_photons_found(&self) -> f64 {
@@ -83,6 +92,8 @@ pub struct ViewStats {
     pub mean_radius: f64,
     pub non_finite_samples: u64,
     pub depth_limit_hits: u64,
+    pub footprint_estimates: u64,
+    pub disc_estimates: u64,
 }
 
 impl ViewStats {
@@ -102,6 +113,8 @@ impl ViewStats {
             mean_radius: c.mean_radius(),
             non_finite_samples: c.non_finite_samples,
             depth_limit_hits: c.depth_limit_hits,
+            footprint_estimates: c.footprint_estimates,
+            disc_estimates: c.disc_estimates,
             ..Default::default()
         }
     }
@@ -111,7 +124,7 @@ impl ViewStats {
         format!(
             "view {} {}x{}: load {:.3} s (shared), render {:.2} s, {} samples ({} pixels refined), {} rays \
              ({} eye, {} specular, {} shadow), {} photon lookups ({} skipped), \
-             mean {:.1} photons found, mean radius {:.4}, {} non-finite samples -> {}",
+             mean {:.1} photons found, mean radius {:.4}{}, {} non-finite samples -> {}",
             self.camera,
             self.width,
             self.height,
@@ -127,6 +140,14 @@ impl ViewStats {
             self.lookups_skipped,
             self.mean_photons_found,
             self.mean_radius,
+            if self.footprint_estimates + self.disc_estimates > 0 {
+                format!(
+                    " ({} over the footprint, {} over a disc)",
+                    self.footprint_estimates, self.disc_estimates
+                )
+            } else {
+                String::new()
+            },
             self.non_finite_samples,
             self.output
         )
@@ -143,7 +164,11 @@ pub struct RenderStats {
     pub map_balanced: bool,
     pub seconds_load_scene: f64,
     pub seconds_load_map: f64,
+    /// The kernel: knn, footprint or auto.
+    pub estimate: String,
     pub nearest: usize,
+    pub min_photons: usize,
+    pub max_blur: f32,
     pub max_radius: f32,
     pub filter: String,
     pub spp: usize,

@@ -8,10 +8,11 @@ use rayon::prelude::*;
 use scene::Camera;
 
 use crate::adaptive::pixels_to_refine;
+use crate::estimate::EstimateSettings;
 use crate::film::{Layers, PixelSum};
 use crate::sampling::{Rng, stratified};
 use crate::stats::Counters;
-use crate::whitted::{ThreadState, Whitted};
+use crate::whitted::{Terms, ThreadState, Whitted};
 
 /// Tile side in pixels.
 const TILE: u32 = 16;
@@ -54,10 +55,18 @@ pub fn render_view(
     tracer: &Whitted,
     camera: &Camera,
     settings: &ViewSettings,
-    nearest: usize,
     progress: &dyn Progress,
 ) -> ViewResult {
     let (w, h) = (camera.width, camera.height);
+    let estimate = tracer
+        .caustics
+        .as_ref()
+        .map_or(EstimateSettings::knn(1, 0.0), |c| c.estimate);
+    let per_pixel = tracer.caustics.as_ref().is_some_and(|c| c.per_pixel());
+    let sample_terms = Terms {
+        direct: true,
+        caustic: !per_pixel,
+    };
     // Square tiles: successive photon searches revisit the same part of the map (measured: no
     // faster than rows on the ring scene, kept for its smaller working set per task).
     let (tw, th) = (TILE, TILE);
@@ -67,7 +76,7 @@ pub fn render_view(
         let done: Vec<(u32, Vec<PixelSum>, Counters)> = (0..tiles)
             .into_par_iter()
             .map_init(
-                || (ThreadState::new(nearest), Vec::new()),
+                || (ThreadState::new(&estimate), Vec::new()),
                 |(st, offsets), tile| {
                     st.counters = Counters::default();
                     let (x0, y0) = ((tile % tiles_x) * tw, (tile / tiles_x) * th);
@@ -83,10 +92,24 @@ pub fn render_view(
                                 stratified(spp, &mut rng, offsets);
                                 for &(dx, dy) in offsets.iter() {
                                     let ray = camera.ray(x as f32 + dx, y as f32 + dy);
-                                    let s = tracer.radiance(&ray, st);
+                                    let s = tracer.radiance_of(&ray, None, sample_terms, st);
                                     if !sum.add(&s) {
                                         st.counters.non_finite_samples += 1;
                                     }
+                                }
+                            }
+                            if per_pixel && pass_id == 0 {
+                                // The caustic once for the pixel, over its footprint, along
+                                // the eye path through its centre.
+                                let (ray, diff) =
+                                    camera.ray_differential(x as f32 + 0.5, y as f32 + 0.5);
+                                let terms = Terms {
+                                    direct: false,
+                                    caustic: true,
+                                };
+                                let s = tracer.radiance_of(&ray, Some(diff), terms, st);
+                                if !sum.add_pixel_path(&s) {
+                                    st.counters.non_finite_samples += 1;
                                 }
                             }
                             sums.push(sum);

@@ -9,11 +9,14 @@
 //! photons carry flux, and for eye paths that start and end in air the factors cancel.
 
 use glam::Vec3;
-use photon_map::{NearestPhotons, PhotonMap};
 use scene::specular::{self, facing};
-use scene::{Branch, Hit, Material, MediumStack, Ray, Scattering, Scene};
+use scene::{
+    Branch, Footprint, Hit, Material, MediumStack, Ray, RayDifferential, Scattering, Scene,
+};
 
-use crate::estimate::{EstimateSettings, radiance_estimate};
+pub use crate::caustic::CausticMap;
+use crate::caustic::{Brdf, CausticScratch};
+use crate::estimate::EstimateSettings;
 use crate::film::Sample;
 use crate::stats::Counters;
 
@@ -37,55 +40,36 @@ impl Default for TraceSettings {
     }
 }
 
-/// The caustic map as the integrator uses it: the map, where its photons can be found, and the
-/// estimate's parameters.
-pub struct CausticMap<'a> {
-    pub map: &'a PhotonMap,
-    /// The map's bounding box grown by the maximum radius: no search outside it.
-    pub lo: Vec3,
-    pub hi: Vec3,
-    pub estimate: EstimateSettings,
-    pub power_scale: f32,
-}
-
-impl<'a> CausticMap<'a> {
-    /// None for an empty map: then there is no caustic pass at all.
-    pub fn new(map: &'a PhotonMap, estimate: EstimateSettings) -> Option<CausticMap<'a>> {
-        let (lo, hi) = map.bounds()?;
-        if map.is_empty() {
-            return None;
-        }
-        let grow = Vec3::splat(estimate.max_radius);
-        Some(CausticMap {
-            map,
-            lo: lo - grow,
-            hi: hi + grow,
-            estimate,
-            power_scale: map.power_scale(),
-        })
-    }
-
-    fn may_have_photons_near(&self, x: Vec3) -> bool {
-        x.cmpge(self.lo).all() && x.cmple(self.hi).all()
-    }
-}
-
 /// Scratch space of one thread.
 pub struct ThreadState {
-    pub nearest: NearestPhotons,
+    pub caustic: CausticScratch,
     pub counters: Counters,
     /// The eye path's specular branches still to follow.
     pending: Vec<(Ray, Path)>,
 }
 
 impl ThreadState {
-    pub fn new(nearest: usize) -> ThreadState {
+    pub fn new(estimate: &EstimateSettings) -> ThreadState {
         ThreadState {
-            nearest: NearestPhotons::new(nearest.max(1)),
+            caustic: CausticScratch::new(estimate),
             counters: Counters::default(),
             pending: Vec::new(),
         }
     }
+}
+
+/// What an eye path gathers at the receivers it reaches.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Terms {
+    pub direct: bool,
+    pub caustic: bool,
+}
+
+impl Terms {
+    pub const ALL: Terms = Terms {
+        direct: true,
+        caustic: true,
+    };
 }
 
 /// The integrator over one scene and (optionally) one caustic map.
@@ -96,23 +80,42 @@ pub struct Whitted<'a> {
 }
 
 impl Whitted<'_> {
-    /// The radiance of one eye ray, split by layer. The specular tree (both Fresnel branches
-    /// at glass) is followed depth first, reflection before refraction, from a stack in
-    /// `st`, not by recursion: a deep `max_depth` cannot overflow the machine's stack.
+    /// The radiance of one eye ray, split by layer (every term).
     pub fn radiance(&self, ray: &Ray, st: &mut ThreadState) -> Sample {
-        st.counters.eye_rays += 1;
+        self.radiance_of(ray, None, Terms::ALL, st)
+    }
+
+    /// The `terms` of the radiance of one eye ray with its differential `diff` (which gives
+    /// the footprint estimate its kernel at each receiver reached). The specular tree (both
+    /// Fresnel branches at glass) is followed depth first, reflection before refraction, from
+    /// a stack in `st`, not by recursion: a deep `max_depth` cannot overflow the machine's
+    /// stack. Each branch carries its own differential through the same reflection and
+    /// refraction as its ray.
+    pub fn radiance_of(
+        &self,
+        ray: &Ray,
+        diff: Option<RayDifferential>,
+        terms: Terms,
+        st: &mut ThreadState,
+    ) -> Sample {
+        if terms.direct {
+            st.counters.eye_rays += 1;
+        } else {
+            st.counters.caustic_paths += 1;
+        }
         let mut out = Sample::default();
         let path = Path {
             throughput: Vec3::ONE,
             depth: 0,
             bounced: false,
             media: MediumStack::new(),
+            diff,
         };
         let mut pending = std::mem::take(&mut st.pending);
         pending.clear();
         pending.push((*ray, path));
         while let Some((ray, path)) = pending.pop() {
-            self.segment(&ray, path, st, &mut out, &mut pending);
+            self.segment(&ray, path, terms, st, &mut out, &mut pending);
         }
         st.pending = pending;
         out
@@ -124,6 +127,7 @@ impl Whitted<'_> {
         &self,
         ray: &Ray,
         mut path: Path,
+        terms: Terms,
         st: &mut ThreadState,
         out: &mut Sample,
         pending: &mut Vec<(Ray, Path)>,
@@ -133,10 +137,15 @@ impl Whitted<'_> {
         };
         // Beer's law over the segment just travelled.
         path.throughput *= specular::transmittance(&path.media, hit.t);
+        let at_hit = path
+            .diff
+            .and_then(|d| d.at_hit(ray.direction, hit.t, hit.geometric_normal));
         let material = self.scene.material(&hit);
         let Some(scattering) = specular::scatter(material, &hit, ray.direction, &path.media) else {
             if material.receives_caustics() {
-                let (direct, caustic) = self.receiver(&hit, -ray.direction, st);
+                let footprint = at_hit.and_then(|d| Footprint::new(hit.position, &d));
+                let (direct, caustic) =
+                    self.receiver(&hit, -ray.direction, footprint.as_ref(), terms, st);
                 out.direct += path.throughput * direct;
                 out.caustic += path.throughput * caustic;
                 if path.bounced {
@@ -144,6 +153,10 @@ impl Whitted<'_> {
                 }
             }
             return;
+        };
+        let dn = match at_hit {
+            Some(d) => self.scene.shading_normal_derivatives(&hit, d.dp),
+            None => [Vec3::ZERO; 2],
         };
         let mut follow = |direction: Vec3, next: Path| {
             if next.throughput.max_element() < self.settings.min_throughput {
@@ -156,89 +169,88 @@ impl Whitted<'_> {
             st.counters.specular_rays += 1;
             pending.push((Ray::new(hit.spawn(direction), direction), next));
         };
+        let along = |b: &Branch| at_hit.and_then(|d| b.differential(ray.direction, &d, &hit, dn));
         match scattering {
             Scattering::Pass { media } => {
                 // Inside a medium of higher priority: straight on, no bounce.
                 let straight = Path {
                     media,
                     depth: path.depth + 1,
+                    diff: at_hit,
                     ..path
                 };
                 follow(ray.direction, straight);
             }
-            Scattering::Mirror(b) => follow(b.direction, path.bounce(&b, path.media)),
+            Scattering::Mirror(b) => follow(b.direction, path.bounce(&b, path.media, along(&b))),
             Scattering::Dielectric(boundary) => {
                 if let Some(t) = &boundary.refracted {
-                    follow(t.direction, path.bounce(t, boundary.through));
+                    follow(t.direction, path.bounce(t, boundary.through, along(t)));
                 }
                 let r = &boundary.reflected;
-                follow(r.direction, path.bounce(r, path.media));
+                follow(r.direction, path.bounce(r, path.media, along(r)));
             }
         }
     }
 
-    /// Direct and caustic radiance leaving a receiver towards `wo`.
-    fn receiver(&self, hit: &Hit, wo: Vec3, st: &mut ThreadState) -> (Vec3, Vec3) {
+    /// Direct and caustic radiance leaving a receiver towards `wo` (the terms asked for).
+    fn receiver(
+        &self,
+        hit: &Hit,
+        wo: Vec3,
+        footprint: Option<&Footprint>,
+        terms: Terms,
+        st: &mut ThreadState,
+    ) -> (Vec3, Vec3) {
         let material = self.scene.material(hit);
         // Two-sided receivers: work on the side the viewer is on.
         let ng = facing(hit.geometric_normal, wo);
         let n = facing(hit.shading_normal, ng);
         let x = hit.position;
         let mut direct = Vec3::ZERO;
-        for light in &self.scene.lights {
-            let to_light = light.position - x;
-            let dist2 = to_light.length_squared();
-            if dist2 <= 0.0 {
-                continue;
+        if terms.direct {
+            for light in &self.scene.lights {
+                let to_light = light.position - x;
+                let dist2 = to_light.length_squared();
+                if dist2 <= 0.0 {
+                    continue;
+                }
+                let wi = to_light / dist2.sqrt();
+                let cos = n.dot(wi);
+                if cos <= 0.0 || ng.dot(wi) <= 0.0 {
+                    continue;
+                }
+                let intensity = light.radiant_intensity(-wi);
+                if intensity == Vec3::ZERO {
+                    continue;
+                }
+                let origin = hit.spawn(wi);
+                let seg = light.position - origin;
+                let len = seg.length();
+                st.counters.shadow_rays += 1;
+                if self
+                    .scene
+                    .occluded(&Ray::segment(origin, seg / len, len * (1.0 - 1e-5)))
+                {
+                    continue;
+                }
+                direct += material.brdf(n, wo, wi, hit.color) * intensity * (cos / dist2);
             }
-            let wi = to_light / dist2.sqrt();
-            let cos = n.dot(wi);
-            if cos <= 0.0 || ng.dot(wi) <= 0.0 {
-                continue;
-            }
-            let intensity = light.radiant_intensity(-wi);
-            if intensity == Vec3::ZERO {
-                continue;
-            }
-            let origin = hit.spawn(wi);
-            let seg = light.position - origin;
-            let len = seg.length();
-            st.counters.shadow_rays += 1;
-            if self
-                .scene
-                .occluded(&Ray::segment(origin, seg / len, len * (1.0 - 1e-5)))
-            {
-                continue;
-            }
-            direct += material.brdf(n, wo, wi, hit.color) * intensity * (cos / dist2);
         }
         let mut caustic = Vec3::ZERO;
-        if let Some(c) = &self.caustics
+        if terms.caustic
+            && let Some(c) = &self.caustics
             && material.receives_caustics()
         {
-            if c.may_have_photons_near(x) {
-                let r = c.estimate.max_radius;
-                c.map.locate(x, r * r, &mut st.nearest);
-                let constant = match material {
-                    // A Lambertian f_r does not depend on w_p: evaluate it once.
+            let f = |wp: Vec3| material.brdf(n, wo, wp, hit.color);
+            let brdf = Brdf {
+                // A Lambertian f_r does not depend on w_p: evaluate it once.
+                constant: match material {
                     Material::Lambert { .. } => Some(material.brdf(n, wo, n, hit.color)),
                     _ => None,
-                };
-                let e = radiance_estimate(
-                    n,
-                    st.nearest.found(),
-                    st.nearest.distances2(),
-                    &c.estimate,
-                    c.power_scale,
-                    |wp| constant.unwrap_or_else(|| material.brdf(n, wo, wp, hit.color)),
-                );
-                st.counters.photon_lookups += 1;
-                st.counters.photons_found += e.found as u64;
-                st.counters.radius_sum += e.radius as f64;
-                caustic = e.radiance;
-            } else {
-                st.counters.lookups_skipped += 1;
-            }
+                },
+                f: &f,
+            };
+            caustic = c.radiance(x, n, footprint, &brdf, &mut st.caustic, &mut st.counters);
         }
         (direct, caustic)
     }
@@ -253,16 +265,19 @@ struct Path {
     /// Whether a mirror or a real dielectric interface was met (the `specular` layer).
     bounced: bool,
     media: MediumStack,
+    /// The segment's ray differential, when the footprint is wanted and still defined.
+    diff: Option<RayDifferential>,
 }
 
 impl Path {
-    /// The path along a mirror or dielectric branch, in `media`.
-    fn bounce(&self, branch: &Branch, media: MediumStack) -> Path {
+    /// The path along a mirror or dielectric branch, in `media`, with its differential.
+    fn bounce(&self, branch: &Branch, media: MediumStack, diff: Option<RayDifferential>) -> Path {
         Path {
             throughput: self.throughput * branch.weight,
             depth: self.depth + 1,
             bounced: true,
             media,
+            diff,
         }
     }
 }
@@ -270,6 +285,7 @@ impl Path {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use photon_map::PhotonMap;
     use scene::{Light, LightKind, TriangleDesc};
     use std::f32::consts::PI;
 
@@ -343,7 +359,7 @@ mod tests {
             caustics: None,
             settings: TraceSettings::default(),
         };
-        let mut st = ThreadState::new(10);
+        let mut st = ThreadState::new(&EstimateSettings::knn(10, 0.1));
         w.radiance(&Ray::new(origin, dir.normalize()), &mut st)
     }
 
@@ -511,7 +527,7 @@ mod tests {
                 min_throughput: 1e-4,
             },
         };
-        let mut st = ThreadState::new(1);
+        let mut st = ThreadState::new(&EstimateSettings::knn(1, 0.1));
         let l = w.radiance(&Ray::new(Vec3::new(0.1, 0.5, 0.2), Vec3::Y), &mut st);
         assert_eq!(l.beauty(), Vec3::ZERO);
         assert_eq!(st.counters.depth_limit_hits, 1);
@@ -537,17 +553,13 @@ mod tests {
             })
             .collect();
         let map = PhotonMap::balanced_in_memory(photons, 1000);
-        let estimate = EstimateSettings {
-            nearest: 10,
-            max_radius: 0.2,
-            filter: crate::estimate::Filter::None,
-        };
+        let estimate = EstimateSettings::knn(10, 0.2);
         let w = Whitted {
             scene: &s,
             caustics: CausticMap::new(&map, estimate),
             settings: TraceSettings::default(),
         };
-        let mut st = ThreadState::new(10);
+        let mut st = ThreadState::new(&estimate);
         let down = |x: f32, z: f32| Ray::new(Vec3::new(x, 1.0, z), -Vec3::Y);
         let near = w.radiance(&down(1.0, 1.0), &mut st);
         assert!(near.caustic.x > 0.0);

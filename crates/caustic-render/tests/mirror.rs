@@ -8,6 +8,7 @@
 mod common;
 
 use caustic_render::closed_form::{MirrorSetup, caustic_error};
+use caustic_render::estimate::{EstimateSettings, Kernel};
 use glam::Vec3;
 use photon_map::PhotonMap;
 use scene::Material;
@@ -61,5 +62,67 @@ fn schlick_floor_matches_the_closed_form() {
         200,
         0.025,
         2.2 / 200f64.sqrt(),
+    );
+}
+
+/// The footprint kernels against the closed form: no disc blur, so the bias is only RGBE's and
+/// the box filter's (second order in the pixel's size), and what error remains is noise: the
+/// mean of two renders from independent photons has about 1/sqrt(2) of one render's error
+/// (a systematic error would not shrink).
+fn check_footprint(floor: Material, kernel: Kernel) {
+    let scene = common::mirror_scene(floor, 80, 60);
+    let setup = MirrorSetup::canonical();
+    let emitted = 2_000_000;
+    let estimate = EstimateSettings {
+        kernel,
+        ..EstimateSettings::knn(100, 0.25)
+    };
+    let render = |seed| {
+        let map = PhotonMap::balanced_in_memory(setup.photons(emitted, seed), emitted);
+        common::render_counted(&scene, &map, estimate, 1)
+    };
+    let (a, counters) = render(11);
+    let (b, _) = render(12);
+    let error =
+        |caustic: &[Vec3]| caustic_error(&scene, &scene.cameras[0], caustic, &setup, 3, 0.1);
+    let ea = error(&a.caustic);
+    let mean: Vec<Vec3> = a
+        .caustic
+        .iter()
+        .zip(&b.caustic)
+        .map(|(x, y)| 0.5 * (x + y))
+        .collect();
+    let em = error(&mean);
+    let per_footprint = counters.mean_photons_found();
+    eprintln!(
+        "{floor:?} {kernel:?}: {ea:?}, mean of two {em:?}, {per_footprint:.1} photons a footprint"
+    );
+    assert!(ea.pixels > 1000, "{ea:?}");
+    assert!(per_footprint > 100.0, "{per_footprint}");
+    if kernel == Kernel::Footprint {
+        assert_eq!(counters.disc_estimates, 0);
+    }
+    assert!(ea.mean_relative_bias.abs() < 0.005, "{ea:?}");
+    assert!(em.mean_relative_bias.abs() < 0.005, "{em:?}");
+    assert!(em.relative_rms < 0.8 * ea.relative_rms, "{ea:?} {em:?}");
+    assert!(
+        em.pixel_relative_rms < 0.8 * ea.pixel_relative_rms,
+        "{ea:?} {em:?}"
+    );
+}
+
+#[test]
+fn footprint_estimate_matches_the_closed_form() {
+    let lambert = Material::Lambert {
+        albedo: Vec3::splat(0.5),
+    };
+    check_footprint(lambert, Kernel::Footprint);
+    check_footprint(lambert, Kernel::Auto);
+    check_footprint(
+        Material::Schlick {
+            color: Vec3::splat(0.5),
+            sigma: 0.2,
+        },
+        Kernel::Auto,
     );
 }

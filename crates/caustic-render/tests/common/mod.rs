@@ -3,8 +3,9 @@
 
 #![allow(dead_code)]
 
-use caustic_render::estimate::{EstimateSettings, Filter};
+use caustic_render::estimate::EstimateSettings;
 use caustic_render::film::Layers;
+use caustic_render::stats::Counters;
 use caustic_render::view::{ViewSettings, render_view};
 use caustic_render::whitted::{CausticMap, TraceSettings, Whitted};
 use glam::{Mat3, Quat, Vec3};
@@ -91,6 +92,7 @@ pub fn mirror_scene(floor: Material, w: u32, h: u32) -> Scene {
     .expect("mirror scene")
 }
 
+/// The paper's estimate: N nearest within R.
 pub fn render(
     scene: &Scene,
     map: &PhotonMap,
@@ -98,11 +100,25 @@ pub fn render(
     max_radius: f32,
     spp: usize,
 ) -> Layers {
-    let estimate = EstimateSettings {
-        nearest,
-        max_radius,
-        filter: Filter::None,
-    };
+    render_with(scene, map, EstimateSettings::knn(nearest, max_radius), spp)
+}
+
+pub fn render_with(
+    scene: &Scene,
+    map: &PhotonMap,
+    estimate: EstimateSettings,
+    spp: usize,
+) -> Layers {
+    render_counted(scene, map, estimate, spp).0
+}
+
+/// The layers and the render's counters.
+pub fn render_counted(
+    scene: &Scene,
+    map: &PhotonMap,
+    estimate: EstimateSettings,
+    spp: usize,
+) -> (Layers, Counters) {
     let tracer = Whitted {
         scene,
         caustics: CausticMap::new(map, estimate),
@@ -116,11 +132,10 @@ pub fn render(
             adaptive: None,
             seed: 3,
         },
-        nearest,
         &(),
     );
     assert_eq!(view.counters.non_finite_samples, 0);
-    view.layers
+    (view.layers, view.counters)
 }
 
 /// Path of another workspace binary (photon-balance, photon-trace) in this test's profile

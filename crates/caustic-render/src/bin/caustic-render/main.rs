@@ -5,11 +5,23 @@ use std::path::PathBuf;
 mod run;
 
 use anyhow::{Context, Result, bail};
-use caustic_render::estimate::Filter;
+use caustic_render::estimate::{Filter, Kernel};
 use caustic_render::view::Adaptive;
 use caustic_render::whitted::TraceSettings;
 use clap::{Parser, ValueEnum};
 use run::{CameraChoice, Options, run};
+
+#[derive(Clone, Copy, Debug, ValueEnum)]
+enum EstimateArg {
+    /// The paper's: the N nearest photons (--nearest) within R, per eye sample.
+    Knn,
+    /// The pixel's footprint (ray differentials through mirrors and glass), once per pixel:
+    /// the pixel's box-filtered radiance; the paper's disc where the footprint is unusable.
+    Footprint,
+    /// The larger of the footprint and the disc of --min-photons photons (at most --max-blur
+    /// footprints wide): the footprint wherever it holds enough photons.
+    Auto,
+}
 
 #[derive(Clone, Copy, Debug, ValueEnum)]
 enum FilterArg {
@@ -65,9 +77,24 @@ struct Cli {
     #[arg(long)]
     adaptive_spp: Option<usize>,
 
-    /// N: photons used by each caustic radiance estimate.
+    /// The caustic estimate's kernel.
+    #[arg(long, value_enum, default_value_t = EstimateArg::Auto)]
+    estimate: EstimateArg,
+
+    /// N of the paper's estimate (--estimate knn, and wherever a footprint is unusable):
+    /// photons used by each caustic radiance estimate.
     #[arg(long, default_value_t = 100)]
     nearest: usize,
+
+    /// N_min of --estimate auto: a footprint holding fewer photons gives way to the disc of
+    /// this many, when that disc is larger.
+    #[arg(long, default_value_t = 32)]
+    min_photons: usize,
+
+    /// --estimate auto's disc is at most this many footprint radii wide (so it never blurs
+    /// more than a few pixels, nor reaches across walls).
+    #[arg(long, default_value_t = 4.0)]
+    max_blur: f32,
 
     /// R: largest search radius in metres; where fewer than N photons lie within R the estimate
     /// divides by pi R^2. Default: 2.5% of the scene's bounding-box diagonal.
@@ -178,6 +205,13 @@ fn real_main() -> Result<()> {
         extra_spp: cli.adaptive_spp.unwrap_or(3 * cli.spp),
     });
     opts.nearest = cli.nearest;
+    opts.kernel = match cli.estimate {
+        EstimateArg::Knn => Kernel::Knn,
+        EstimateArg::Footprint => Kernel::Footprint,
+        EstimateArg::Auto => Kernel::Auto,
+    };
+    opts.min_photons = cli.min_photons;
+    opts.max_blur = cli.max_blur;
     opts.max_radius = cli.max_radius;
     opts.filter = match cli.filter {
         FilterArg::None => Filter::None,

@@ -6,7 +6,7 @@ use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 use anyhow::{Context, Result, bail};
-use caustic_render::estimate::{EstimateSettings, Filter};
+use caustic_render::estimate::{EstimateSettings, Filter, Kernel};
 use caustic_render::output::{auto_exposure, write_exr, write_png};
 use caustic_render::stats::{RenderStats, ViewStats};
 use caustic_render::view::{Adaptive, Progress, ViewSettings, render_view};
@@ -47,7 +47,10 @@ pub struct Options {
     pub resolution: Option<(u32, u32)>,
     pub spp: usize,
     pub adaptive: Option<Adaptive>,
+    pub kernel: Kernel,
     pub nearest: usize,
+    pub min_photons: usize,
+    pub max_blur: f32,
     /// None: DEFAULT_MAX_RADIUS_FRACTION of the scene's bounding-box diagonal.
     pub max_radius: Option<f32>,
     pub filter: Filter,
@@ -76,7 +79,10 @@ impl Options {
             resolution: None,
             spp: 4,
             adaptive: None,
+            kernel: Kernel::Auto,
             nearest: 100,
+            min_photons: 32,
+            max_blur: 4.0,
             max_radius: None,
             filter: Filter::None,
             trace: TraceSettings::default(),
@@ -224,6 +230,15 @@ pub fn run(opts: &Options, mut log: impl FnMut(&str)) -> Result<RenderStats> {
     if opts.nearest == 0 {
         bail!("--nearest must be at least 1");
     }
+    if opts.min_photons == 0 {
+        bail!("--min-photons must be at least 1");
+    }
+    if !(opts.max_blur.is_finite() && opts.max_blur >= 1.0) {
+        bail!(
+            "--max-blur must be a number of at least 1, not {}",
+            opts.max_blur
+        );
+    }
     if let Some(r) = opts.max_radius
         && !(r.is_finite() && r > 0.0)
     {
@@ -250,9 +265,12 @@ pub fn render_loaded(
     let scene = &loaded.scene;
     let map = &loaded.map;
     let estimate = EstimateSettings {
+        kernel: opts.kernel,
         nearest: opts.nearest,
         max_radius: max_radius(scene, opts.max_radius),
         filter: opts.filter,
+        min_photons: opts.min_photons,
+        max_blur: opts.max_blur,
     };
     let header = map.header();
     log(&format!(
@@ -284,7 +302,15 @@ pub fn render_loaded(
         map_balanced: is_balanced(map),
         seconds_load_scene: loaded.seconds_load_scene,
         seconds_load_map: loaded.seconds_load_map,
+        estimate: match estimate.kernel {
+            Kernel::Knn => "knn",
+            Kernel::Footprint => "footprint",
+            Kernel::Auto => "auto",
+        }
+        .into(),
         nearest: estimate.nearest,
+        min_photons: estimate.min_photons,
+        max_blur: estimate.max_blur,
         max_radius: estimate.max_radius,
         filter: match opts.filter {
             Filter::None => "none".into(),
@@ -313,7 +339,6 @@ pub fn render_loaded(
                 adaptive: opts.adaptive,
                 seed: opts.seed ^ index as u64,
             },
-            estimate.nearest,
             &progress,
         );
         let seconds_render = t.elapsed().as_secs_f64();
