@@ -15,19 +15,19 @@
 //! from this scene, and renders every view asked for with these pieces:
 //!
 //! ```no_run
-//! use caustic_render::estimate::{EstimateSettings, Filter};
+//! use caustic_render::estimate::{EstimateSettings, Kernel};
 //! use caustic_render::view::{ViewSettings, render_view};
 //! use caustic_render::whitted::{CausticMap, TraceSettings, Whitted};
 //! let scene = scene::Scene::load("scenes/ring.gltf".as_ref()).unwrap();
 //! let map = photon_map::PhotonMap::open("out/ring.pm".as_ref()).unwrap();
-//! let estimate = EstimateSettings { nearest: 100, max_radius: 0.1, filter: Filter::None };
+//! let estimate = EstimateSettings { kernel: Kernel::Auto, ..EstimateSettings::knn(100, 0.1) };
 //! let tracer = Whitted {
 //!     scene: &scene,
 //!     caustics: CausticMap::new(&map, estimate),
 //!     settings: TraceSettings::default(),
 //! };
 //! let settings = ViewSettings { spp: 4, adaptive: None, seed: 0 };
-//! let view = render_view(&tracer, &scene.cameras[0], &settings, estimate.nearest, &());
+//! let view = render_view(&tracer, &scene.cameras[0], &settings, &());
 //! caustic_render::output::write_exr("out/ring.exr".as_ref(), &view.layers).unwrap();
 //! ```
 
