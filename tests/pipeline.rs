@@ -238,3 +238,84 @@ fn scaling_the_scene_by_1e3_or_1e_minus_3_gives_the_same_image() {
         }
     }
 }
+
+/// Progressive maps: the shards of one trace, each balanced on its own and rendered in turn,
+/// accumulate to the image of the merged map (the footprint kernel sums the same photons over
+/// the same footprints), up to float rounding; the images are rewritten after every map, and a
+/// `--maps` list is read as the render goes.
+#[test]
+fn progressive_shards_render_the_merged_maps_image() {
+    let dir = tempfile::tempdir().unwrap();
+    let scene = common::root().join("scenes/ring.gltf");
+    let mut shards = Vec::new();
+    let mut maps = Vec::new();
+    for i in 0..3 {
+        let stream = dir.path().join(format!("s{i}.pms"));
+        let o = run(Command::new(common::bin("photon-trace"))
+            .arg(&scene)
+            .args([
+                "--photons",
+                "300000",
+                "--seed",
+                "5",
+                "--shard",
+                &format!("{i}/3"),
+            ])
+            .arg("-o")
+            .arg(&stream));
+        assert!(o.status.success(), "{}", stderr(&o));
+        let map = dir.path().join(format!("s{i}.pm"));
+        let o = run(Command::new(common::bin("photon-balance"))
+            .arg(&stream)
+            .arg("-o")
+            .arg(&map));
+        assert!(o.status.success(), "{}", stderr(&o));
+        shards.push(stream);
+        maps.push(map);
+    }
+    let merged = dir.path().join("all.pm");
+    let o = run(Command::new(common::bin("photon-balance"))
+        .args(&shards)
+        .arg("-o")
+        .arg(&merged));
+    assert!(o.status.success(), "{}", stderr(&o));
+    let flags = ["--estimate", "footprint"];
+    let one = dir.path().join("one.exr");
+    let o = render(&scene, &merged, &one, &flags);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let list = dir.path().join("maps.txt");
+    std::fs::write(
+        &list,
+        format!(
+            "{}\n\n# a comment\n{}\n",
+            maps[1].display(),
+            maps[2].display()
+        ),
+    )
+    .unwrap();
+    let progressive = dir.path().join("progressive.exr");
+    let o = render(
+        &scene,
+        &maps[0],
+        &progressive,
+        &[&flags[..], &["--maps", list.to_str().unwrap()]].concat(),
+    );
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(stderr(&o).contains("after 3 map(s)"), "{}", stderr(&o));
+    let a = caustic_render::output::read_exr(&one).unwrap();
+    let b = caustic_render::output::read_exr(&progressive).unwrap();
+    let (mut d2, mut sum) = (0f64, 0f64);
+    for (x, y) in a.caustic.iter().zip(&b.caustic) {
+        d2 += (*x - *y).length_squared() as f64;
+        sum += x.length() as f64;
+    }
+    let n = a.caustic.len() as f64;
+    assert!(sum > 0.0);
+    assert!(
+        (d2 / n).sqrt() < 1e-4 * sum / n,
+        "progressive differs: rms {} vs mean {}",
+        (d2 / n).sqrt(),
+        sum / n
+    );
+    assert_eq!(a.direct, b.direct);
+}

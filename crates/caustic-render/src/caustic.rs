@@ -91,7 +91,8 @@ impl<'a> CausticMap<'a> {
     }
 
     /// The caustic radiance leaving the receiver point `x` (unit normal `n` facing the
-    /// viewer) towards the viewer, with the pixel's `footprint` there when known.
+    /// viewer) towards the viewer, with the pixel's `footprint` there when known, and the
+    /// number of photons the estimate used.
     pub fn radiance(
         &self,
         x: Vec3,
@@ -100,10 +101,10 @@ impl<'a> CausticMap<'a> {
         brdf: &Brdf,
         st: &mut CausticScratch,
         counters: &mut Counters,
-    ) -> Vec3 {
+    ) -> (Vec3, usize) {
         if !self.may_have_photons_near(x) {
             counters.lookups_skipped += 1;
-            return Vec3::ZERO;
+            return (Vec3::ZERO, 0);
         }
         let s = &self.estimate;
         let usable = footprint.filter(|f| f.circumradius <= s.max_radius);
@@ -143,7 +144,7 @@ impl<'a> CausticMap<'a> {
         counters.photon_lookups += 1;
         counters.photons_found += e.found as u64;
         counters.radius_sum += e.radius as f64;
-        e.radiance
+        (e.radiance, e.found)
     }
 
     /// The footprint estimate: `found` counts the photons inside that face the surface;

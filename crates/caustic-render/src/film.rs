@@ -18,6 +18,9 @@ pub struct Sample {
     pub caustic: Vec3,
     /// The part of `direct + caustic` that arrived through at least one specular bounce.
     pub specular: Vec3,
+    /// Photons the caustic estimates used (the estimate's own noise is about one over its
+    /// square root).
+    pub photons: u32,
 }
 
 impl Sample {
@@ -41,6 +44,8 @@ pub struct PixelSum {
     pub pixel_caustic: Vec3,
     pub pixel_specular: Vec3,
     pub pixel_paths: u32,
+    /// Photons used by the caustic estimates, summed over the samples and paths.
+    pub photons: u64,
 }
 
 impl PixelSum {
@@ -54,6 +59,7 @@ impl PixelSum {
         self.caustic += s.caustic;
         self.specular += s.specular;
         self.samples += 1;
+        self.photons += s.photons as u64;
         true
     }
 
@@ -66,6 +72,7 @@ impl PixelSum {
         self.pixel_caustic += s.caustic;
         self.pixel_specular += s.specular;
         self.pixel_paths += 1;
+        self.photons += s.photons as u64;
         true
     }
 
@@ -77,6 +84,21 @@ impl PixelSum {
         self.pixel_caustic += other.pixel_caustic;
         self.pixel_specular += other.pixel_specular;
         self.pixel_paths += other.pixel_paths;
+        self.photons += other.photons;
+    }
+
+    /// Photons the pixel's caustic estimate used, per estimate.
+    pub fn photons_per_estimate(&self) -> f32 {
+        let estimates = if self.pixel_paths > 0 {
+            self.pixel_paths
+        } else {
+            self.samples
+        };
+        if estimates == 0 {
+            0.0
+        } else {
+            self.photons as f32 / estimates as f32
+        }
     }
 
     /// The pixel's mean: of the eye samples, plus the mean of the per-pixel caustic paths.
@@ -139,6 +161,7 @@ mod tests {
             direct: Vec3::ONE,
             caustic: Vec3::splat(2.0),
             specular: Vec3::ZERO,
+            photons: 3,
         }));
         assert!(!p.add(&Sample {
             direct: Vec3::new(f32::NAN, 0.0, 0.0),
@@ -161,10 +184,34 @@ mod tests {
                 direct: Vec3::splat(0.1 * i as f32),
                 caustic: Vec3::new(0.3, 1e-3 * i as f32, 7.0),
                 specular: Vec3::splat(0.05),
+                photons: i,
             });
         }
         let l = Layers::from_sums(1, 1, &[p]);
         assert_eq!(l.beauty[0], l.direct[0] + l.caustic[0]);
+        assert_eq!(p.photons_per_estimate(), 3.0);
+        // A per-pixel caustic path's caustic is its own mean, added to the samples'.
+        let mut q = PixelSum::default();
+        q.add(&Sample {
+            direct: Vec3::ONE,
+            ..Default::default()
+        });
+        q.add(&Sample {
+            direct: Vec3::splat(3.0),
+            ..Default::default()
+        });
+        q.add_pixel_path(&Sample {
+            caustic: Vec3::splat(5.0),
+            specular: Vec3::splat(1.0),
+            photons: 40,
+            ..Default::default()
+        });
+        let m = q.mean();
+        assert_eq!(
+            (m.direct, m.caustic, m.specular),
+            (Vec3::splat(2.0), Vec3::splat(5.0), Vec3::ONE)
+        );
+        assert_eq!(q.photons_per_estimate(), 40.0);
         let empty = Layers::from_sums(1, 1, &[PixelSum::default()]);
         assert_eq!(empty.beauty[0], Vec3::ZERO);
     }

@@ -9,6 +9,7 @@
 //! - [`whitted`]: the integrator (mirrors, dielectrics with Fresnel, Beer's law, nested media).
 //! - [`view`], [`sampling`], [`adaptive`]: stratified jittered and adaptive pixel sampling.
 //! - [`film`]: the layers and what they mean; [`output`]: one-part EXR and PNG, written atomically.
+//! - [`progressive`]: several maps rendered in turn and accumulated, the disc shrinking.
 //! - [`stats`]: the counters and the report.
 //!
 //! The `caustic-render` binary loads the scene and the map once, checks that the map was traced
@@ -17,7 +18,7 @@
 //! ```no_run
 //! use caustic_render::estimate::{EstimateSettings, Kernel};
 //! use caustic_render::view::{ViewSettings, render_view};
-//! use caustic_render::whitted::{CausticMap, TraceSettings, Whitted};
+//! use caustic_render::whitted::{CausticMap, Terms, TraceSettings, Whitted};
 //! let scene = scene::Scene::load("scenes/ring.gltf".as_ref()).unwrap();
 //! let map = photon_map::PhotonMap::open("out/ring.pm".as_ref()).unwrap();
 //! let estimate = EstimateSettings { kernel: Kernel::Auto, ..EstimateSettings::knn(100, 0.1) };
@@ -26,7 +27,7 @@
 //!     caustics: CausticMap::new(&map, estimate),
 //!     settings: TraceSettings::default(),
 //! };
-//! let settings = ViewSettings { spp: 4, adaptive: None, seed: 0 };
+//! let settings = ViewSettings { spp: 4, adaptive: None, seed: 0, terms: Terms::ALL };
 //! let view = render_view(&tracer, &scene.cameras[0], &settings, &());
 //! caustic_render::output::write_exr("out/ring.exr".as_ref(), &view.layers).unwrap();
 //! ```
@@ -37,6 +38,7 @@ pub mod closed_form;
 pub mod estimate;
 pub mod film;
 pub mod output;
+pub mod progressive;
 pub mod sampling;
 pub mod stats;
 pub mod view;

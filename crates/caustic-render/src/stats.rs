@@ -94,6 +94,9 @@ pub struct ViewStats {
     pub depth_limit_hits: u64,
     pub footprint_estimates: u64,
     pub disc_estimates: u64,
+    /// The caustic's relative error predicted from the photons its estimates used (see
+    /// `progressive::Accumulation::predicted_error`).
+    pub predicted_rel_error: Option<f64>,
 }
 
 impl ViewStats {
@@ -124,7 +127,7 @@ impl ViewStats {
         format!(
             "view {} {}x{}: load {:.3} s (shared), render {:.2} s, {} samples ({} pixels refined), {} rays \
              ({} eye, {} specular, {} shadow), {} photon lookups ({} skipped), \
-             mean {:.1} photons found, mean radius {:.4}{}, {} non-finite samples -> {}",
+             mean {:.1} photons found, mean radius {:.4}{}{}, {} non-finite samples -> {}",
             self.camera,
             self.width,
             self.height,
@@ -148,17 +151,35 @@ impl ViewStats {
             } else {
                 String::new()
             },
+            self.predicted_rel_error.map_or(String::new(), |e| format!(
+                ", predicted relative error {e:.4}"
+            )),
             self.non_finite_samples,
             self.output
         )
     }
 }
 
+/// One map of a (progressive) run.
+#[derive(Clone, Debug, Default, Serialize)]
+pub struct MapStats {
+    pub map: String,
+    pub photons_emitted: u64,
+    pub photons_stored: u64,
+    pub seconds_load: f64,
+    /// After this map, over the views (the worst).
+    pub predicted_rel_error: Option<f64>,
+}
+
 /// The whole run's report.
 #[derive(Clone, Debug, Default, Serialize)]
 pub struct RenderStats {
     pub scene: String,
+    /// The first map (its load time is `seconds_load_map`); `maps` lists them all.
     pub map: String,
+    pub maps: Vec<MapStats>,
+    /// Whether `--target-error` was reached (None without one).
+    pub target_reached: Option<bool>,
     pub photons_stored: u64,
     pub photons_emitted: u64,
     pub map_balanced: bool,

@@ -30,6 +30,9 @@ pub struct ViewSettings {
     pub spp: usize,
     pub adaptive: Option<Adaptive>,
     pub seed: u64,
+    /// The terms rendered (a progressive render makes the direct term once and the caustic
+    /// once per map).
+    pub terms: Terms,
 }
 
 /// A rendered view.
@@ -37,6 +40,8 @@ pub struct ViewResult {
     pub layers: Layers,
     pub counters: Counters,
     pub pixels_refined: u64,
+    /// Per pixel, the photons its caustic estimate used (per estimate).
+    pub photons: Vec<f32>,
 }
 
 /// What a caller is told while a view renders (e.g. to draw a progress bar).
@@ -64,9 +69,10 @@ pub fn render_view(
         .map_or(EstimateSettings::knn(1, 0.0), |c| c.estimate);
     let per_pixel = tracer.caustics.as_ref().is_some_and(|c| c.per_pixel());
     let sample_terms = Terms {
-        direct: true,
-        caustic: !per_pixel,
+        direct: settings.terms.direct,
+        caustic: settings.terms.caustic && !per_pixel,
     };
+    let per_pixel = per_pixel && settings.terms.caustic;
     // Square tiles: successive photon searches revisit the same part of the map (measured: no
     // faster than rows on the ring scene, kept for its smaller working set per task).
     let (tw, th) = (TILE, TILE);
@@ -90,7 +96,10 @@ pub fn render_view(
                                 let stream = (pass_id << 40) ^ i as u64;
                                 let mut rng = Rng::new(settings.seed, stream);
                                 stratified(spp, &mut rng, offsets);
-                                for &(dx, dy) in offsets.iter() {
+                                for &(dx, dy) in offsets
+                                    .iter()
+                                    .filter(|_| sample_terms.direct || sample_terms.caustic)
+                                {
                                     let ray = camera.ray(x as f32 + dx, y as f32 + dy);
                                     let s = tracer.radiance_of(&ray, None, sample_terms, st);
                                     if !sum.add(&s) {
@@ -158,5 +167,6 @@ pub fn render_view(
         layers: Layers::from_sums(w, h, &sums),
         counters,
         pixels_refined,
+        photons: sums.iter().map(PixelSum::photons_per_estimate).collect(),
     }
 }

@@ -144,8 +144,9 @@ impl Whitted<'_> {
         let Some(scattering) = specular::scatter(material, &hit, ray.direction, &path.media) else {
             if material.receives_caustics() {
                 let footprint = at_hit.and_then(|d| Footprint::new(hit.position, &d));
-                let (direct, caustic) =
+                let (direct, caustic, photons) =
                     self.receiver(&hit, -ray.direction, footprint.as_ref(), terms, st);
+                out.photons += photons as u32;
                 out.direct += path.throughput * direct;
                 out.caustic += path.throughput * caustic;
                 if path.bounced {
@@ -192,7 +193,8 @@ impl Whitted<'_> {
         }
     }
 
-    /// Direct and caustic radiance leaving a receiver towards `wo` (the terms asked for).
+    /// Direct and caustic radiance leaving a receiver towards `wo` (the terms asked for), and
+    /// the photons the caustic estimate used.
     fn receiver(
         &self,
         hit: &Hit,
@@ -200,7 +202,7 @@ impl Whitted<'_> {
         footprint: Option<&Footprint>,
         terms: Terms,
         st: &mut ThreadState,
-    ) -> (Vec3, Vec3) {
+    ) -> (Vec3, Vec3, usize) {
         let material = self.scene.material(hit);
         // Two-sided receivers: work on the side the viewer is on.
         let ng = facing(hit.geometric_normal, wo);
@@ -237,6 +239,7 @@ impl Whitted<'_> {
             }
         }
         let mut caustic = Vec3::ZERO;
+        let mut photons = 0;
         if terms.caustic
             && let Some(c) = &self.caustics
             && material.receives_caustics()
@@ -250,9 +253,10 @@ impl Whitted<'_> {
                 },
                 f: &f,
             };
-            caustic = c.radiance(x, n, footprint, &brdf, &mut st.caustic, &mut st.counters);
+            (caustic, photons) =
+                c.radiance(x, n, footprint, &brdf, &mut st.caustic, &mut st.counters);
         }
-        (direct, caustic)
+        (direct, caustic, photons)
     }
 }
 

@@ -131,6 +131,7 @@ pub fn render_counted(
             spp,
             adaptive: None,
             seed: 3,
+            terms: caustic_render::whitted::Terms::ALL,
         },
         &(),
     );

@@ -46,9 +46,24 @@ struct Cli {
     /// The scene (glTF 2.0).
     scene: PathBuf,
 
-    /// The photon map (from photon-balance); checked against the scene file.
+    /// The photon map (from photon-balance); checked against the scene file. Several
+    /// (`--map a.pm --map b.pm`, e.g. other seeds or the shards of one trace, each balanced)
+    /// are rendered in turn, one in memory at a time, and accumulated by their emitted
+    /// photons; the images are rewritten after each, so the best image so far is always on
+    /// disk; disc kernels shrink from map to map.
+    #[arg(long = "map", required_unless_present = "maps")]
+    map: Vec<PathBuf>,
+
+    /// A file listing more maps, one path a line (`-`: stdin), read as the render goes: a FIFO
+    /// lets a tracer feed maps as it makes them.
     #[arg(long)]
-    map: PathBuf,
+    maps: Option<PathBuf>,
+
+    /// Stop after the map at which every view's caustic has a predicted relative error (from
+    /// the photons its estimates used: about 1/sqrt(photons) a pixel) at most this; otherwise
+    /// say how many photons would reach it.
+    #[arg(long)]
+    target_error: Option<f64>,
 
     /// Camera to render: its name, its index in the scene (0: the first), or `all` (scene, BVH
     /// and map are loaded once for all views).
@@ -196,7 +211,14 @@ fn real_main() -> Result<()> {
             .num_threads(n)
             .build_global()?;
     }
+    if let Some(t) = cli.target_error
+        && !(t.is_finite() && t > 0.0)
+    {
+        bail!("--target-error must be a positive number, not {t}");
+    }
     let mut opts = Options::new(cli.scene, cli.map);
+    opts.map_list = cli.maps;
+    opts.target_error = cli.target_error;
     opts.camera = cli.camera;
     opts.resolution = cli.resolution;
     opts.spp = cli.spp;

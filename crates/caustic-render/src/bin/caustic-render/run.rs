@@ -7,10 +7,13 @@ use std::time::Instant;
 
 use anyhow::{Context, Result, bail};
 use caustic_render::estimate::{EstimateSettings, Filter, Kernel};
+use caustic_render::film::Layers;
 use caustic_render::output::{auto_exposure, write_exr, write_png};
-use caustic_render::stats::{RenderStats, ViewStats};
+use caustic_render::progressive::{Accumulation, disc_photons};
+use caustic_render::stats::{Counters, MapStats, RenderStats, ViewStats};
 use caustic_render::view::{Adaptive, Progress, ViewSettings, render_view};
-use caustic_render::whitted::{CausticMap, TraceSettings, Whitted};
+use caustic_render::whitted::{CausticMap, Terms, TraceSettings, Whitted};
+use glam::Vec3;
 use photon_map::{PhotonMap, TreeLayout};
 use scene::{Camera, Scene};
 
@@ -42,7 +45,13 @@ impl std::str::FromStr for CameraChoice {
 #[derive(Clone, Debug)]
 pub struct Options {
     pub scene: PathBuf,
-    pub map: PathBuf,
+    /// The maps, rendered in turn and accumulated (progressive maps).
+    pub maps: Vec<PathBuf>,
+    /// A file listing more maps, one path a line, read as the render goes (a FIFO lets a
+    /// tracer feed maps as they are made); `-` is stdin.
+    pub map_list: Option<PathBuf>,
+    /// Stop after the map at which every view's predicted relative error is below this.
+    pub target_error: Option<f64>,
     pub camera: CameraChoice,
     pub resolution: Option<(u32, u32)>,
     pub spp: usize,
@@ -71,10 +80,12 @@ pub struct Options {
 
 impl Options {
     /// The defaults documented in `--help`.
-    pub fn new(scene: PathBuf, map: PathBuf) -> Options {
+    pub fn new(scene: PathBuf, maps: Vec<PathBuf>) -> Options {
         Options {
             scene,
-            map,
+            maps,
+            map_list: None,
+            target_error: None,
             camera: CameraChoice::Index(0),
             resolution: None,
             spp: 4,
@@ -97,45 +108,82 @@ impl Options {
     }
 }
 
-/// A loaded scene and map, reusable for any number of views.
-pub struct Loaded {
-    pub scene: Scene,
-    pub map: PhotonMap,
-    pub seconds_load_scene: f64,
-    pub seconds_load_map: f64,
-}
-
-/// Loads the scene and the map and checks that the map was traced from this scene file
+/// Opens a map and checks that it was traced from the scene whose hash is `scene_hash`
 /// (refused unless `force`).
-pub fn load(scene_path: &Path, map_path: &Path, force: bool) -> Result<Loaded> {
-    let t = Instant::now();
-    let scene = Scene::load(scene_path)?;
-    let seconds_load_scene = t.elapsed().as_secs_f64();
-    let t = Instant::now();
-    let map =
-        PhotonMap::open(map_path).map_err(|e| anyhow::anyhow!("{}: {e}", map_path.display()))?;
-    let seconds_load_map = t.elapsed().as_secs_f64();
-    let hash = photon_map::scene_hash(scene_path).with_context(|| {
-        format!(
-            "{}: cannot read the scene to identify it",
-            scene_path.display()
-        )
-    })?;
+fn open_map(path: &Path, scene: &Path, scene_hash: u64, force: bool) -> Result<PhotonMap> {
+    if path.is_dir() {
+        bail!("{}: is a directory, not a photon map", path.display());
+    }
+    let map = PhotonMap::open(path).map_err(|e| anyhow::anyhow!("{}: {e}", path.display()))?;
     let map_hash = map.header().scene_hash;
-    if map_hash != hash && !force {
+    if map_hash != scene_hash && !force {
         bail!(
             "{}: this photon map was traced from another scene (scene hash {map_hash:016x}, \
-             {} has {hash:016x}); trace it again, or pass --force to render anyway",
-            map_path.display(),
-            scene_path.display()
+             {} has {scene_hash:016x}); trace it again, or pass --force to render anyway",
+            path.display(),
+            scene.display()
         );
     }
-    Ok(Loaded {
-        scene,
-        map,
-        seconds_load_scene,
-        seconds_load_map,
-    })
+    Ok(map)
+}
+
+/// The maps to render: those named, then those listed in the list file as it is read.
+struct MapSource {
+    named: std::vec::IntoIter<PathBuf>,
+    list: Option<Box<dyn std::io::BufRead>>,
+    list_name: String,
+}
+
+impl MapSource {
+    fn new(opts: &Options) -> Result<MapSource> {
+        let list: Option<Box<dyn std::io::BufRead>> = match &opts.map_list {
+            None => None,
+            Some(p) if p.as_os_str() == "-" => {
+                Some(Box::new(std::io::BufReader::new(std::io::stdin())))
+            }
+            Some(p) => Some(Box::new(std::io::BufReader::new(
+                std::fs::File::open(p)
+                    .with_context(|| format!("{}: cannot read the map list", p.display()))?,
+            ))),
+        };
+        Ok(MapSource {
+            named: opts.maps.clone().into_iter(),
+            list,
+            list_name: opts
+                .map_list
+                .as_ref()
+                .map(|p| p.display().to_string())
+                .unwrap_or_default(),
+        })
+    }
+
+    /// Whether exactly one map is known in advance and no list can add more.
+    fn single(opts: &Options) -> bool {
+        opts.maps.len() == 1 && opts.map_list.is_none()
+    }
+
+    fn next_map(&mut self) -> Result<Option<PathBuf>> {
+        if let Some(p) = self.named.next() {
+            return Ok(Some(p));
+        }
+        let Some(list) = &mut self.list else {
+            return Ok(None);
+        };
+        loop {
+            let mut line = String::new();
+            if list
+                .read_line(&mut line)
+                .with_context(|| format!("{}: reading the map list", self.list_name))?
+                == 0
+            {
+                return Ok(None);
+            }
+            let line = line.trim();
+            if !line.is_empty() && !line.starts_with('#') {
+                return Ok(Some(PathBuf::from(line)));
+            }
+        }
+    }
 }
 
 /// A file-name-safe form of a camera's name (or `camera<i>` when it has none).
@@ -249,59 +297,32 @@ pub fn run(opts: &Options, mut log: impl FnMut(&str)) -> Result<RenderStats> {
     {
         bail!("the cone filter's k must be at least 1, not {k}");
     }
-    let loaded = load(&opts.scene, &opts.map, opts.force)?;
-    for w in loaded.scene.warnings() {
+    let t = Instant::now();
+    let scene = Scene::load(&opts.scene)?;
+    let seconds_load_scene = t.elapsed().as_secs_f64();
+    for w in scene.warnings() {
         log(&format!("warning: {}: {w}", opts.scene.display()));
     }
-    render_loaded(opts, &loaded, log)
-}
-
-/// Renders every view asked for from an already loaded scene and map.
-pub fn render_loaded(
-    opts: &Options,
-    loaded: &Loaded,
-    mut log: impl FnMut(&str),
-) -> Result<RenderStats> {
-    let scene = &loaded.scene;
-    let map = &loaded.map;
+    let scene_hash = photon_map::scene_hash(&opts.scene).with_context(|| {
+        format!(
+            "{}: cannot read the scene to identify it",
+            opts.scene.display()
+        )
+    })?;
+    let views = plan_views(opts, &scene)?;
     let estimate = EstimateSettings {
         kernel: opts.kernel,
         nearest: opts.nearest,
-        max_radius: max_radius(scene, opts.max_radius),
+        max_radius: max_radius(&scene, opts.max_radius),
         filter: opts.filter,
         min_photons: opts.min_photons,
         max_blur: opts.max_blur,
     };
-    let header = map.header();
-    log(&format!(
-        "loaded scene {} in {:.3} s, map {} in {:.3} s: {} photons stored of {} emitted{}",
-        opts.scene.display(),
-        loaded.seconds_load_scene,
-        opts.map.display(),
-        loaded.seconds_load_map,
-        map.len(),
-        header.photons_emitted,
-        if map.is_empty() {
-            " (empty: no caustic pass)"
-        } else {
-            ""
-        }
-    ));
-    let caustics = CausticMap::new(map, estimate);
-    let tracer = Whitted {
-        scene,
-        caustics,
-        settings: opts.trace,
-    };
-    let views = plan_views(opts, scene)?;
+    let single = MapSource::single(opts);
+    let mut source = MapSource::new(opts)?;
     let mut stats = RenderStats {
         scene: opts.scene.display().to_string(),
-        map: opts.map.display().to_string(),
-        photons_stored: map.len() as u64,
-        photons_emitted: header.photons_emitted,
-        map_balanced: is_balanced(map),
-        seconds_load_scene: loaded.seconds_load_scene,
-        seconds_load_map: loaded.seconds_load_map,
+        seconds_load_scene,
         estimate: match estimate.kernel {
             Kernel::Knn => "knn",
             Kernel::Footprint => "footprint",
@@ -319,50 +340,226 @@ pub fn render_loaded(
         spp: opts.spp,
         adaptive: opts.adaptive.is_some(),
         threads: rayon::current_num_threads(),
-        views: Vec::new(),
+        ..Default::default()
     };
-    for ViewPlan {
-        index,
-        label,
-        camera,
-        exr_path,
-        png_path,
-    } in views
-    {
-        let progress = ProgressBar::new();
+    let mut states: Vec<ViewState> = views
+        .into_iter()
+        .map(|plan| {
+            let pixels = plan.camera.width as usize * plan.camera.height as usize;
+            ViewState {
+                stats: ViewStats {
+                    camera: plan.label.clone(),
+                    width: plan.camera.width,
+                    height: plan.camera.height,
+                    output: plan.exr_path.display().to_string(),
+                    seconds_load: seconds_load_scene,
+                    ..Default::default()
+                },
+                plan,
+                direct: None,
+                accumulation: Accumulation::new(pixels),
+                counters: Counters::default(),
+            }
+        })
+        .collect();
+    let mut first_emitted = 0;
+    while let Some(path) = source.next_map()? {
         let t = Instant::now();
-        let view = render_view(
-            &tracer,
-            &camera,
-            &ViewSettings {
+        let map = open_map(&path, &opts.scene, scene_hash, opts.force)?;
+        let seconds_load_map = t.elapsed().as_secs_f64();
+        let header = map.header();
+        let index = stats.maps.len();
+        if index == 0 {
+            first_emitted = header.photons_emitted;
+            stats.map = path.display().to_string();
+            stats.map_balanced = is_balanced(&map);
+            stats.seconds_load_map = seconds_load_map;
+        }
+        let so_far = stats.photons_emitted + header.photons_emitted;
+        // Disc kernels shrink from map to map (the first map's disc is the one asked for).
+        let pass_estimate = EstimateSettings {
+            nearest: disc_photons(
+                estimate.nearest,
+                first_emitted,
+                header.photons_emitted,
+                so_far,
+            ),
+            min_photons: disc_photons(
+                estimate.min_photons,
+                first_emitted,
+                header.photons_emitted,
+                so_far,
+            ),
+            ..estimate
+        };
+        log(&format!(
+            "map {} {}: {} photons stored of {} emitted, loaded in {:.3} s{}",
+            index + 1,
+            path.display(),
+            map.len(),
+            header.photons_emitted,
+            seconds_load_map,
+            if map.is_empty() {
+                " (empty: no caustic pass)"
+            } else {
+                ""
+            }
+        ));
+        stats.photons_stored += map.len() as u64;
+        stats.photons_emitted = so_far;
+        let caustics = CausticMap::new(&map, pass_estimate);
+        let tracer = Whitted {
+            scene: &scene,
+            caustics,
+            settings: opts.trace,
+        };
+        let mut errors = Vec::new();
+        for state in &mut states {
+            let plan = &state.plan;
+            let settings = |terms| ViewSettings {
                 spp: opts.spp,
                 adaptive: opts.adaptive,
-                seed: opts.seed ^ index as u64,
-            },
-            &progress,
-        );
-        let seconds_render = t.elapsed().as_secs_f64();
-        progress.0.finish_and_clear();
-        write_exr(&exr_path, &view.layers)?;
-        if let Some(p) = &png_path {
-            let exposure = opts.exposure.unwrap_or_else(|| auto_exposure(&view.layers));
-            write_png(p, &view.layers, exposure)?;
+                seed: opts.seed ^ plan.index as u64,
+                terms,
+            };
+            let progress = ProgressBar::new();
+            let t = Instant::now();
+            if state.direct.is_none() && !single {
+                let no_caustics = Whitted {
+                    caustics: None,
+                    ..tracer
+                };
+                let direct_only = Terms {
+                    direct: true,
+                    caustic: false,
+                };
+                let view = render_view(
+                    &no_caustics,
+                    &plan.camera,
+                    &settings(direct_only),
+                    &progress,
+                );
+                state.counters.add(&view.counters);
+                state.stats.pixels_refined += view.pixels_refined;
+                state.direct = Some(view.layers);
+            }
+            let terms = if single {
+                Terms::ALL
+            } else {
+                Terms {
+                    direct: false,
+                    caustic: true,
+                }
+            };
+            let view = render_view(&tracer, &plan.camera, &settings(terms), &progress);
+            progress.0.finish_and_clear();
+            state.stats.seconds_render += t.elapsed().as_secs_f64();
+            state.counters.add(&view.counters);
+            state
+                .accumulation
+                .add(&view.layers, &view.photons, header.photons_emitted);
+            let image = if single {
+                state.stats.pixels_refined += view.pixels_refined;
+                view.layers
+            } else {
+                let direct = state.direct.as_ref().expect("rendered above");
+                state.accumulation.image(direct)
+            };
+            write_exr(&plan.exr_path, &image)?;
+            if let Some(p) = &plan.png_path {
+                let exposure = opts.exposure.unwrap_or_else(|| auto_exposure(&image));
+                write_png(p, &image, exposure)?;
+            }
+            let error = state.accumulation.predicted_error(receiver_pixels(&image));
+            state.stats.predicted_rel_error = error;
+            errors.push(error);
         }
-        let mut vs = ViewStats::new(&label, camera.width, camera.height, &view.counters);
-        vs.seconds_render = seconds_render;
-        vs.seconds_load = loaded.seconds_load_scene + loaded.seconds_load_map;
-        vs.pixels_refined = view.pixels_refined;
-        vs.output = exr_path.display().to_string();
+        let worst = errors.iter().flatten().copied().fold(0.0f64, f64::max);
+        stats.maps.push(MapStats {
+            map: path.display().to_string(),
+            photons_emitted: header.photons_emitted,
+            photons_stored: map.len() as u64,
+            seconds_load: seconds_load_map,
+            predicted_rel_error: errors.iter().flatten().copied().reduce(f64::max),
+        });
+        if !single {
+            log(&format!(
+                "after {} map(s), {} photons emitted: predicted relative error {worst:.4} (worst view)",
+                index + 1,
+                so_far
+            ));
+        }
+        if let Some(target) = opts.target_error
+            && errors.iter().all(|e| e.is_none_or(|e| e <= target))
+        {
+            log(&format!(
+                "the target error {target} is reached after {} map(s) ({so_far} photons emitted)",
+                index + 1
+            ));
+            stats.target_reached = Some(true);
+            break;
+        }
+    }
+    if stats.maps.is_empty() {
+        bail!("no photon map to render (give --map, or a --maps list that names one)");
+    }
+    if let Some(target) = opts.target_error
+        && stats.target_reached.is_none()
+    {
+        stats.target_reached = Some(false);
+        let worst = stats
+            .maps
+            .last()
+            .and_then(|m| m.predicted_rel_error)
+            .unwrap_or(0.0);
+        if worst > 0.0 {
+            // The error falls as one over the square root of the photons.
+            let needed = stats.photons_emitted as f64 * (worst / target).powi(2);
+            log(&format!(
+                "the target error {target} is not reached (predicted {worst:.4}): about {:.3e} \
+                 photons emitted in all would reach it",
+                needed
+            ));
+        }
+    }
+    for state in states {
+        let mut vs = ViewStats::new(
+            &state.plan.label,
+            state.plan.camera.width,
+            state.plan.camera.height,
+            &state.counters,
+        );
+        vs.seconds_render = state.stats.seconds_render;
+        vs.seconds_load = seconds_load_scene + stats.seconds_load_map;
+        vs.pixels_refined = state.stats.pixels_refined;
+        vs.output = state.stats.output.clone();
+        vs.predicted_rel_error = state.stats.predicted_rel_error;
         log(&vs.line());
         if vs.non_finite_samples > 0 {
             log(&format!(
-                "BUG: {} non-finite samples were dropped from view {label}",
-                vs.non_finite_samples
+                "BUG: {} non-finite samples were dropped from view {}",
+                vs.non_finite_samples, state.plan.label
             ));
         }
         stats.views.push(vs);
     }
     Ok(stats)
+}
+
+/// A view's state across maps.
+struct ViewState {
+    plan: ViewPlan,
+    /// The direct-only render (progressive runs).
+    direct: Option<Layers>,
+    accumulation: Accumulation,
+    counters: Counters,
+    stats: ViewStats,
+}
+
+/// The pixels where the camera sees a caustic receiver (its estimate's denominator).
+fn receiver_pixels(image: &Layers) -> impl Iterator<Item = usize> + '_ {
+    (0..image.caustic.len())
+        .filter(|&i| image.caustic[i] != Vec3::ZERO || image.direct[i] != Vec3::ZERO)
 }
 
 /// One view to render and where its images go.
