@@ -59,10 +59,14 @@ impl Accumulation {
     pub fn add(&mut self, pass: &Layers, photons: &[f32], emitted: u64) {
         assert_eq!(pass.caustic.len(), self.caustic.len());
         let w = emitted as f32;
-        for i in 0..self.caustic.len() {
-            self.caustic[i] += pass.caustic[i] * w;
-            self.specular[i] += pass.specular[i] * w;
-            self.photons[i] += photons[i];
+        for (acc, c) in self.caustic.iter_mut().zip(&pass.caustic) {
+            *acc += *c * w;
+        }
+        for (acc, c) in self.specular.iter_mut().zip(&pass.specular) {
+            *acc += *c * w;
+        }
+        for (acc, n) in self.photons.iter_mut().zip(photons) {
+            *acc += n;
         }
         self.emitted += emitted;
         self.maps += 1;
