@@ -9,7 +9,8 @@
 //! priority (e.g. glass 2, cognac 1): a ray leaving the glass wall into the liquid then refracts
 //! once, with eta = 1.5 / 1.36, and the liquid's own surface inside the wall is skipped.
 //! With equal priorities (the default) the most recently entered solid wins, which is a plain
-//! stack of nested media.
+//! stack of nested media; where two such solids overlap, the surface of the one entered first
+//! is a false interface while the path is inside the other.
 
 use glam::Vec3;
 
@@ -110,11 +111,18 @@ impl MediumStack {
                 eta_t: medium.ior,
             }
         } else {
-            // Leaving a solid the path is not recorded in (a stray hit, or one lost to the
-            // capacity) is treated as a real boundary to what remains.
-            if current
-                .is_some_and(|c| c.material != medium.material && c.priority > medium.priority)
-            {
+            let false_interface = if self.contains(medium.material) {
+                // The surface is real only where this solid is the medium present: otherwise
+                // the current medium (of higher priority, or of equal priority entered later)
+                // is there on both sides.
+                current.is_some_and(|c| c.material != medium.material)
+            } else {
+                // Leaving a solid the path is not recorded in (a stray hit, or one lost to the
+                // capacity) is treated as a real boundary to what remains, unless a medium of
+                // higher priority is present.
+                current.is_some_and(|c| c.priority > medium.priority)
+            };
+            if false_interface {
                 return Interface::False;
             }
             let rest = Self::winner(self.media(), Some(medium.material));
@@ -227,6 +235,48 @@ mod tests {
                 eta_t: 1.0
             }
         );
+    }
+
+    #[test]
+    fn leaving_a_solid_inside_a_later_entered_equal_priority_solid_is_a_false_interface() {
+        // Two overlapping solids of equal priority: the path enters a, then b (whose surface
+        // lies inside a), so b is the medium in the overlap; leaving a there, it is in b on
+        // both sides: no refraction. Then it leaves b into air.
+        let a = medium(0, 3.0, 0);
+        let b = medium(1, 1.2, 0);
+        let mut s = MediumStack::new();
+        s.enter(a);
+        assert_eq!(
+            s.interface(&b, true),
+            Interface::True {
+                eta_i: 3.0,
+                eta_t: 1.2
+            }
+        );
+        s.enter(b);
+        assert_eq!(s.interface(&a, false), Interface::False);
+        s.exit(0);
+        assert_eq!(s.current(), Some(&b));
+        assert_eq!(
+            s.interface(&b, false),
+            Interface::True {
+                eta_i: 1.2,
+                eta_t: 1.0
+            }
+        );
+        // Leaving a solid the path was never recorded in (a stray hit) is still a real
+        // boundary to what remains, unless a higher priority medium is present.
+        let mut s = MediumStack::new();
+        s.enter(b);
+        assert_eq!(
+            s.interface(&a, false),
+            Interface::True {
+                eta_i: 3.0,
+                eta_t: 1.2
+            }
+        );
+        s.enter(medium(2, 1.5, 5));
+        assert_eq!(s.interface(&a, false), Interface::False);
     }
 
     #[test]
