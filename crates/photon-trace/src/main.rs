@@ -100,6 +100,9 @@ fn real_main() -> Result<()> {
         b.finish_and_clear();
     }
     eprintln!("{}", stats.summary());
+    for w in stats.warnings() {
+        eprintln!("photon-trace: warning: {w}");
+    }
     if let Some(path) = &args.stats {
         write_stats(path, &stats)?;
     }

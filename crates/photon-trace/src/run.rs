@@ -165,6 +165,7 @@ pub fn run<W: Write>(
             .iter()
             .map(|l| LightStats {
                 name: l.name.clone(),
+                power: scene.lights[l.light].power() as f64,
                 photons: l.range.end - l.range.start,
                 cone_solid_angle: l.aim.total_solid_angle(),
                 map_solid_angle: l.aim.map().map(|m| m.solid_angle()),

@@ -36,7 +36,10 @@ impl AddAssign for Counts {
 #[derive(Clone, Debug, Serialize)]
 pub struct LightStats {
     pub name: String,
-    /// Photons of the whole run (all shards) emitted by this light.
+    /// Its power (W, the mean of its channels), by which the run's photons are split.
+    pub power: f64,
+    /// Photons of the whole run (all shards) emitted by this light: at least one for every
+    /// light with power when the run has that many photons.
     pub photons: u64,
     /// Sum of the solid angles of the cones aimed at the specular objects (sr; an upper bound
     /// of the union's solid angle; 4 pi for uniform emission).
@@ -76,10 +79,38 @@ pub fn peak_rss_bytes() -> Option<u64> {
 }
 
 impl RunStats {
-    /// The summary line printed to stderr.
+    /// Lines to print as warnings: lights with power that got no photon (fewer photons in the
+    /// run than lights), whose caustics are missing from the map.
+    pub fn warnings(&self) -> Vec<String> {
+        self.lights
+            .iter()
+            .filter(|l| l.power > 0.0 && l.photons == 0)
+            .map(|l| {
+                format!(
+                    "light `{}` ({:e} W) got none of the run's {} photons: its caustics are missing (give --photons at least the number of lights, {})",
+                    l.name,
+                    l.power,
+                    self.photons_total,
+                    self.lights.len()
+                )
+            })
+            .collect()
+    }
+
+    /// The summary line printed to stderr (with each light's photons when there are several).
     pub fn summary(&self) -> String {
+        let per_light = if self.lights.len() > 1 {
+            let list: Vec<String> = self
+                .lights
+                .iter()
+                .map(|l| format!("{} {}", l.name, l.photons))
+                .collect();
+            format!("; photons per light: {}", list.join(", "))
+        } else {
+            String::new()
+        };
         format!(
-            "photon-trace: {} emitted, {} stored, {} absorbed, {} escaped, {} direct, {} capped in {:.2} s ({:.0} photons/s, {} threads)",
+            "photon-trace: {} emitted, {} stored, {} absorbed, {} escaped, {} direct, {} capped in {:.2} s ({:.0} photons/s, {} threads){per_light}",
             self.photons_emitted,
             self.photons_stored,
             self.photons_absorbed,
