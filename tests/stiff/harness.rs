@@ -274,3 +274,120 @@ pub fn rel(a: f64, b: f64) -> f64 {
         (a - b).abs() / a.abs().max(b.abs())
     }
 }
+
+/// Two triangles for the quad a, b, c, d (in order) with face normals.
+pub fn quad(p: [Vec3; 4], material: u32, object: u32) -> [TriangleDesc; 2] {
+    let t = |a: Vec3, b: Vec3, c: Vec3| TriangleDesc {
+        positions: [a, b, c],
+        normals: None,
+        colors: None,
+        material,
+        object,
+    };
+    [t(p[0], p[1], p[2]), t(p[0], p[2], p[3])]
+}
+
+/// The floor y = `y`, x and z in [-half, half], facing +y.
+pub fn floor_at(y: f32, half: f32, material: u32, object: u32) -> [TriangleDesc; 2] {
+    quad(
+        [
+            Vec3::new(-half, y, -half),
+            Vec3::new(-half, y, half),
+            Vec3::new(half, y, half),
+            Vec3::new(half, y, -half),
+        ],
+        material,
+        object,
+    )
+}
+
+/// A closed axis-aligned box, counter-clockwise seen from outside (outward normals).
+pub fn cuboid(lo: Vec3, hi: Vec3, material: u32, object: u32) -> Vec<TriangleDesc> {
+    let c =
+        |x: usize, y: usize, z: usize| Vec3::new([lo.x, hi.x][x], [lo.y, hi.y][y], [lo.z, hi.z][z]);
+    let quads = [
+        [c(0, 0, 0), c(0, 0, 1), c(0, 1, 1), c(0, 1, 0)],
+        [c(1, 0, 0), c(1, 1, 0), c(1, 1, 1), c(1, 0, 1)],
+        [c(0, 0, 0), c(1, 0, 0), c(1, 0, 1), c(0, 0, 1)],
+        [c(0, 1, 0), c(0, 1, 1), c(1, 1, 1), c(1, 1, 0)],
+        [c(0, 0, 0), c(0, 1, 0), c(1, 1, 0), c(1, 0, 0)],
+        [c(0, 0, 1), c(1, 0, 1), c(1, 1, 1), c(0, 1, 1)],
+    ];
+    quads
+        .iter()
+        .flat_map(|q| quad(*q, material, object))
+        .collect()
+}
+
+pub fn point_light(position: Vec3, intensity: f32) -> Light {
+    Light {
+        name: "light".into(),
+        position,
+        intensity: Vec3::splat(intensity),
+        kind: LightKind::Point,
+    }
+}
+
+pub fn scene_of(
+    tris: Vec<TriangleDesc>,
+    materials: Vec<Material>,
+    lights: Vec<Light>,
+    cameras: Vec<Camera>,
+) -> Scene {
+    Scene::from_triangles(
+        std::path::Path::new("stiff"),
+        tris,
+        materials,
+        lights,
+        cameras,
+    )
+    .expect("building the scene")
+}
+
+/// Mean and standard error of the power stored by `n` photons of unit power shot from
+/// `origin` along `direction` with trace_photon, and the stored photons.
+pub fn shoot(
+    scene: &Scene,
+    origin: Vec3,
+    direction: Vec3,
+    n: u64,
+    seed: u64,
+) -> (
+    DVec3,
+    DVec3,
+    Vec<photon_trace::Caustic>,
+    photon_trace::Counts,
+) {
+    use photon_trace::Fate;
+    let (mut s, mut s2) = (DVec3::ZERO, DVec3::ZERO);
+    let mut stored = Vec::new();
+    let mut counts = photon_trace::Counts::default();
+    for k in 0..n {
+        let mut rng = photon_trace::rng::PhotonRng::new(seed, k);
+        counts.emitted += 1;
+        match photon_trace::trace_photon(scene, origin, direction, Vec3::ONE, &mut rng) {
+            Fate::Stored(c) => {
+                assert!(
+                    c.position.is_finite() && c.power.is_finite() && c.incoming.is_finite(),
+                    "{c:?}"
+                );
+                assert!(c.power.min_element() >= 0.0);
+                // Energy never created: a photon carries at most its emitted power (Russian
+                // roulette renormalises the survivors to it).
+                assert!(c.power.max_element() <= 1.0 + 1e-6, "{c:?}");
+                let p = c.power.as_dvec3();
+                s += p;
+                s2 += p * p;
+                counts.stored += 1;
+                stored.push(c);
+            }
+            Fate::Absorbed => counts.absorbed += 1,
+            Fate::Escaped => counts.escaped += 1,
+            Fate::Direct => counts.direct += 1,
+            Fate::Capped => counts.capped += 1,
+        }
+    }
+    let m = s / n as f64;
+    let e = ((s2 / n as f64 - m * m).max(DVec3::ZERO) / n as f64).map(f64::sqrt);
+    (m, e, stored, counts)
+}

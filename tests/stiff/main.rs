@@ -4,5 +4,9 @@
 
 mod harness;
 
+mod dielectrics;
+mod geometry;
 mod glossy;
 mod grazing;
+mod maps;
+mod rgbe_range;
