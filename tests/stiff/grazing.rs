@@ -91,9 +91,11 @@ fn light_grazing_the_floor_and_the_rim_lights_the_floor_within_1e_minus_3() {
 /// their direct light is within 1e-3 of f_r I cos / d^2 in f64 (Lambert and Schlick sigma
 /// 0.2 floors); the Lambertian caustic estimate seen at grazing equals the one seen from
 /// above at the same point within 1e-5 (it does not depend on the view); every pixel of a
-/// view from 1e-3 above the floor is finite.
+/// view from 1e-3 above the floor is finite; traced photons carry no more than the light
+/// sends towards the mirror.
 #[test]
 fn views_at_grazing_angles_hit_and_shade_the_floor_as_in_f64() {
+    // The caustic photons of the closed form (analytic, independent of the tracer).
     let setup = MirrorSetup::canonical();
     let photons = setup.photons(200_000, 4);
     let map = PhotonMap::balanced_in_memory(photons, 200_000);
@@ -114,6 +116,8 @@ fn views_at_grazing_angles_hit_and_shade_the_floor_as_in_f64() {
         spec.eye = Vec3::new(1.9, 1e-3, 1.2);
         spec.look_at = Vec3::new(-0.5, 0.0, -0.3);
         let scene = build(&spec, Placement::CANONICAL, 64, 48);
+        let traced = trace(&scene, 20_000, 1);
+        assert_energy_not_created(&scene, &traced, 1.0);
         let (layers, _) = render(&scene, Some(&map), settings(100, 0.1), 1);
         assert!(mean(&layers.beauty).x > 0.0);
 

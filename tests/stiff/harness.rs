@@ -173,15 +173,7 @@ pub fn assert_photons_finite(photons: &[Photon]) {
 /// transmittance along the way, `albedo`; within four standard errors of the stored mean.
 /// Returns the stored power per channel.
 pub fn assert_energy_not_created(scene: &Scene, t: &Traced, albedo: f32) -> DVec3 {
-    let n = t.stats.photons_emitted as f64;
-    let (mut s, mut s2) = (DVec3::ZERO, DVec3::ZERO);
-    for p in &t.photons {
-        let q = p.power().as_dvec3();
-        s += q;
-        s2 += q * q;
-    }
-    let mean = s / n;
-    let err = ((s2 / n - mean * mean).max(DVec3::ZERO) / n).map(f64::sqrt);
+    let (mean, err) = stored_power(t);
     let mut sent = DVec3::ZERO;
     for (l, ls) in scene.lights.iter().zip(&t.stats.lights) {
         sent += l.intensity.as_dvec3() * ls.cone_solid_angle;
@@ -196,6 +188,20 @@ pub fn assert_energy_not_created(scene: &Scene, t: &Traced, albedo: f32) -> DVec
         );
     }
     mean
+}
+
+/// The power stored per emitted photon (W, per channel) and its standard error.
+pub fn stored_power(t: &Traced) -> (DVec3, DVec3) {
+    let n = t.stats.photons_emitted as f64;
+    let (mut s, mut s2) = (DVec3::ZERO, DVec3::ZERO);
+    for p in &t.photons {
+        let q = p.power().as_dvec3();
+        s += q;
+        s2 += q * q;
+    }
+    let mean = s / n;
+    let err = ((s2 / n - mean * mean).max(DVec3::ZERO) / n).map(f64::sqrt);
+    (mean, err)
 }
 
 pub fn settings(nearest: usize, max_radius: f32) -> EstimateSettings {

@@ -10,3 +10,4 @@ mod glossy;
 mod grazing;
 mod maps;
 mod rgbe_range;
+mod scale;
