@@ -30,7 +30,7 @@ fn schlick_f64(sigma: f64, n: Vec3, wo: Vec3, wi: Vec3) -> f64 {
 #[test]
 fn schlick_sigma_1e_minus_2_4_6_on_a_ring_floor_matches_f64_within_1e_minus_3() {
     for sigma in [1e-2f32, 1e-4, 1e-6] {
-        let spec = scene_gen::canonical::ring("ring-glossy", Some(sigma));
+        let spec = scene_gen::canonical::ring("ring-glossy", Some(sigma), false);
         let scene = build(&spec, Placement::CANONICAL, 64, 48);
         let traced = trace(&scene, 100_000, 1);
         assert!(

@@ -46,7 +46,7 @@ fn direct_f64(m: &Material, light: Vec3, intensity: f32, eye: Vec3, p: Vec3) -> 
 #[test]
 fn light_grazing_the_floor_and_the_rim_lights_the_floor_within_1e_minus_3() {
     for height in [1e-3f32, 0.4 + 1e-3] {
-        let mut spec = scene_gen::canonical::ring("ring-grazing", None);
+        let mut spec = scene_gen::canonical::ring("ring-grazing", None, false);
         spec.light_position = Vec3::new(-0.9, height, 0.0);
         let scene = build(&spec, Placement::CANONICAL, 48, 36);
         let traced = trace(&scene, 50_000, 2);
@@ -113,8 +113,8 @@ fn views_at_grazing_angles_hit_and_shade_the_floor_as_in_f64() {
         let lambert = matches!(floor, MaterialSpec::Lambert { .. });
         let mut spec = scene_gen::canonical::mirror("mirror-grazing", floor);
         // A camera 1e-3 above the floor looking along it, into the caustic.
-        spec.eye = Vec3::new(1.9, 1e-3, 1.2);
-        spec.look_at = Vec3::new(-0.5, 0.0, -0.3);
+        spec.cameras[0].eye = Vec3::new(1.9, 1e-3, 1.2);
+        spec.cameras[0].look_at = Vec3::new(-0.5, 0.0, -0.3);
         let scene = build(&spec, Placement::CANONICAL, 64, 48);
         let traced = trace(&scene, 20_000, 1);
         assert_energy_not_created(&scene, &traced, 1.0);

@@ -12,7 +12,7 @@ use caustic_render::view::{ViewSettings, render_view};
 use caustic_render::whitted::{CausticMap, ThreadState, TraceSettings, Whitted};
 use glam::{DVec3, Mat3, Quat, Vec3};
 use photon_map::{Photon, PhotonMap};
-use photon_trace::{Aiming, Options, RunStats, Shard};
+use photon_trace::{Aiming, Options, Shard, TraceStats};
 use scene::{Camera, Light, LightKind, Material, Ray, Scene, TriangleDesc};
 use scene_gen::{MaterialSpec, SceneSpec};
 
@@ -50,10 +50,19 @@ pub fn material(spec: &MaterialSpec) -> Material {
             reflectance: Vec3::splat(reflectance),
         },
         MaterialSpec::Black { .. } => Material::Black,
-        MaterialSpec::Glass { ior, .. } => Material::Dielectric {
+        MaterialSpec::Glass {
             ior,
-            absorption: Vec3::ZERO,
-            priority: 0,
+            priority,
+            ref volume,
+            ..
+        } => Material::Dielectric {
+            ior,
+            // Beer's law as the loader maps KHR_materials_volume.
+            absorption: volume.as_ref().map_or(Vec3::ZERO, |v| {
+                let c = v.attenuation_color.clamp(Vec3::splat(1e-6), Vec3::ONE);
+                -Vec3::new(c.x.ln(), c.y.ln(), c.z.ln()) / v.attenuation_distance
+            }),
+            priority,
         },
     }
 }
@@ -92,8 +101,9 @@ pub fn triangles(spec: &SceneSpec, at: Placement) -> Vec<TriangleDesc> {
     tris
 }
 
-/// A scene-gen scene (one material per object, its point light and camera), placed.
+/// A scene-gen scene (one material per object, its point light and first camera), placed.
 pub fn build(spec: &SceneSpec, at: Placement, width: u32, height: u32) -> Scene {
+    let view = &spec.cameras[0];
     let light = Light {
         name: "light".into(),
         position: at.apply(spec.light_position),
@@ -101,9 +111,9 @@ pub fn build(spec: &SceneSpec, at: Placement, width: u32, height: u32) -> Scene 
         kind: LightKind::Point,
     };
     let camera = look_at(
-        at.apply(spec.eye),
-        at.apply(spec.look_at),
-        spec.yfov_degrees,
+        at.apply(view.eye),
+        at.apply(view.look_at),
+        view.yfov_degrees,
         width,
         height,
     );
@@ -123,7 +133,7 @@ pub fn build(spec: &SceneSpec, at: Placement, width: u32, height: u32) -> Scene 
 pub struct Traced {
     pub photons: Vec<Photon>,
     pub map: PhotonMap,
-    pub stats: RunStats,
+    pub stats: TraceStats,
 }
 
 pub fn trace(scene: &Scene, photons: u64, seed: u64) -> Traced {
@@ -241,7 +251,7 @@ pub fn render(
             seed: 3,
         },
         estimate.nearest,
-        &indicatif::ProgressBar::hidden(),
+        &(),
     );
     assert_layers_finite(&view.layers);
     assert_eq!(view.counters.non_finite_samples, 0, "non-finite samples");

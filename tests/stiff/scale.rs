@@ -18,7 +18,7 @@ fn at(scale: f64, offset: DVec3) -> Placement {
 }
 
 fn ring() -> SceneSpec {
-    scene_gen::canonical::ring("ring-placed", None)
+    scene_gen::canonical::ring("ring-placed", None, false)
 }
 
 fn sphere() -> SceneSpec {

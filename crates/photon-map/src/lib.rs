@@ -8,7 +8,7 @@
 //!   [`build_unbalanced`]: the arrival-order tree of the paper's comparison.
 //! - [`PhotonMap`]: a map file opened memory-mapped and zero-copy (or built in memory),
 //!   searched by [`PhotonMap::locate`] for the N nearest photons into a caller-owned
-//!   [`NearestPhotons`], whatever its [`Layout`].
+//!   [`NearestPhotons`], whatever its [`TreeLayout`].
 //!
 //! Power normalisation: a stored power is what the photon carries if its run had emitted
 //! one photon in total; multiply decoded powers by [`PhotonMap::power_scale`]
@@ -28,6 +28,7 @@
 //! ```
 
 mod balance;
+mod build;
 mod direction;
 mod error;
 mod format;
@@ -38,13 +39,15 @@ mod nearest;
 mod photon;
 mod rgbe;
 mod unbalanced;
+mod within;
 
 pub use balance::{balance, balance_bucketed, heap_to_inorder, left_subtree_size};
+pub use build::{Input, MapBuild, build_map};
 pub use direction::{decode_direction, encode_direction};
 pub use error::MapError;
 pub use format::{
-    DEFAULT_BUCKET, FORMAT_VERSION, Header, Layout, MAGIC, MAX_CHUNK_RECORDS, StreamInfo,
-    StreamReader, StreamWriter, Trailer, read_stream, write_map,
+    Contents, DEFAULT_BUCKET, FORMAT_VERSION, Header, MAGIC, MAX_CHUNK_RECORDS, StreamInfo,
+    StreamReader, StreamWriter, Trailer, TreeLayout, read_stream, write_map,
 };
 pub use identity::scene_hash;
 pub use map::PhotonMap;
@@ -53,3 +56,4 @@ pub use nearest::{NearestPhotons, brute_force, dist2};
 pub use photon::{AXIS_LEAF, AXIS_MASK, Photon};
 pub use rgbe::{decode_rgbe, encode_rgbe, encode_rgbe_dithered};
 pub use unbalanced::build_unbalanced;
+pub use within::RangeSearch;

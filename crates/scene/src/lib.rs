@@ -36,6 +36,7 @@
 mod bvh;
 pub mod camera;
 pub mod dielectric;
+pub mod differential;
 mod error;
 mod geometry;
 pub mod lambert;
@@ -48,10 +49,12 @@ pub mod offset;
 pub mod ray;
 mod scene;
 pub mod schlick;
+pub mod specular;
 pub mod texture;
 mod watertight;
 
 pub use camera::Camera;
+pub use differential::{Footprint, RayDifferential};
 pub use error::SceneError;
 pub use geometry::TriangleDesc;
 pub use light::{Light, LightKind};
@@ -60,4 +63,5 @@ pub use medium::{Interface, Medium, MediumStack};
 pub use mirror::reflect;
 pub use ray::Ray;
 pub use scene::{Hit, Scene, SpecularObject};
+pub use specular::{Boundary, Branch, Scattering};
 pub use texture::Texture;
