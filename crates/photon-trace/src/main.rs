@@ -112,6 +112,9 @@ fn real_main() -> Result<()> {
     }
     stats.peak_rss_bytes = tool_support::peak_rss_bytes();
     eprintln!("{}", stats.summary());
+    for w in stats.warnings() {
+        eprintln!("photon-trace: warning: {w}");
+    }
     if let Some(path) = &args.stats {
         write_json(path, &stats).with_context(|| {
             format!(
