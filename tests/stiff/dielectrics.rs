@@ -164,7 +164,7 @@ fn paths_trapped_by_total_internal_reflection_end_at_the_bounce_cap() {
             assert_eq!(rays, MAX_BOUNCES);
             // The eye tracer: the depth limit, zero radiance.
             let w = tracer(&scene, None, settings(1, 0.1));
-            let mut st = ThreadState::new(1);
+            let mut st = ThreadState::new(&settings(1, 0.1));
             st.counters = Counters::default();
             let s = w.radiance(&Ray::new(origin, d), &mut st);
             assert!(s.is_finite());

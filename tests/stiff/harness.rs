@@ -5,11 +5,11 @@
 
 #![allow(dead_code)]
 
-use caustic_render::estimate::{EstimateSettings, Filter};
+use caustic_render::estimate::EstimateSettings;
 use caustic_render::film::{Layers, Sample};
 use caustic_render::stats::Counters;
 use caustic_render::view::{ViewSettings, render_view};
-use caustic_render::whitted::{CausticMap, ThreadState, TraceSettings, Whitted};
+use caustic_render::whitted::{CausticMap, Terms, ThreadState, TraceSettings, Whitted};
 use glam::{DVec3, Mat3, Quat, Vec3};
 use photon_map::{Photon, PhotonMap};
 use photon_trace::{Aiming, Options, Shard, TraceStats};
@@ -214,12 +214,9 @@ pub fn stored_power(t: &Traced) -> (DVec3, DVec3) {
     (mean, err)
 }
 
+/// The paper's estimate: the N nearest within R.
 pub fn settings(nearest: usize, max_radius: f32) -> EstimateSettings {
-    EstimateSettings {
-        nearest,
-        max_radius,
-        filter: Filter::None,
-    }
+    EstimateSettings::knn(nearest, max_radius)
 }
 
 pub fn tracer<'a>(
@@ -249,8 +246,8 @@ pub fn render(
             spp,
             adaptive: None,
             seed: 3,
+            terms: Terms::ALL,
         },
-        estimate.nearest,
         &(),
     );
     assert_layers_finite(&view.layers);
@@ -260,7 +257,11 @@ pub fn render(
 
 /// One eye ray's radiance.
 pub fn radiance(w: &Whitted, origin: Vec3, direction: Vec3) -> Sample {
-    let mut st = ThreadState::new(w.caustics.as_ref().map_or(1, |c| c.estimate.nearest));
+    let estimate = w
+        .caustics
+        .as_ref()
+        .map_or(EstimateSettings::knn(1, 0.1), |c| c.estimate);
+    let mut st = ThreadState::new(&estimate);
     let s = w.radiance(&Ray::new(origin, direction.normalize()), &mut st);
     assert!(s.is_finite(), "non-finite sample {s:?}");
     assert!(s.direct.min_element() >= 0.0 && s.caustic.min_element() >= 0.0);
