@@ -198,11 +198,10 @@ fn a_tiny_maximum_radius_gives_the_exact_estimate_or_zero_never_inf() {
     assert!(on >= 3 * 6 * 2 && off > 0, "{on} {off}");
 }
 
-/// Bound (not met: see the ignore reason): a photon of 1e-3 W (per emitted photon, one
+/// Bound: a photon of 1e-3 W (per emitted photon, one
 /// emitted) found alone within R = 1e-20 m has a radiance of f_r 1e-3 / (pi R^2) = 5.1e35
 /// W/(m^2 sr), well inside f32's range, and the estimate should return it within 1e-5.
 #[test]
-#[ignore = "caustic-render estimate.rs forms power_scale / (pi r^2) first (1 / 3.1e-40 = Inf in f32) and then multiplies: a representable radiance (5.1e35) comes out Inf; reported, not fixed here"]
 fn a_tiny_radius_with_a_small_map_gives_a_finite_radiance() {
     let scene = floor_scene();
     let x = scene

@@ -18,7 +18,7 @@ use glam::Vec3;
 use photon_map::{NearestPhotons, PhotonMap, RangeSearch};
 use scene::Footprint;
 
-use crate::estimate::{Estimate, EstimateSettings, Filter, Kernel, radiance_estimate};
+use crate::estimate::{Estimate, EstimateSettings, Filter, Kernel, over_area, radiance_estimate};
 use crate::stats::Counters;
 
 /// The caustic map as the integrator uses it: the map, where its photons can be found, and the
@@ -167,7 +167,7 @@ impl<'a> CausticMap<'a> {
                 }
             });
         Estimate {
-            radiance: sum * (self.power_scale / fp.area),
+            radiance: over_area(sum, self.power_scale, fp.area),
             radius: (fp.area / std::f32::consts::PI).sqrt(),
             found,
         }
@@ -208,11 +208,7 @@ impl<'a> CausticMap<'a> {
         }
         let area = std::f32::consts::PI * d2;
         Estimate {
-            radiance: if area > 0.0 {
-                sum * (self.power_scale / area)
-            } else {
-                Vec3::ZERO
-            },
+            radiance: over_area(sum, self.power_scale, area),
             radius: d2.sqrt(),
             found: st.nearest.len(),
         }
@@ -238,7 +234,7 @@ impl<'a> CausticMap<'a> {
             }
         });
         Estimate {
-            radiance: sum * (self.power_scale / (std::f32::consts::PI * r2)),
+            radiance: over_area(sum, self.power_scale, std::f32::consts::PI * r2),
             radius,
             found,
         }

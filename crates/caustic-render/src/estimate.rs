@@ -112,6 +112,17 @@ pub struct Estimate {
     pub found: usize,
 }
 
+/// `sum * power_scale / area` (a zero or non-positive area gives zero), in f64: a radiance
+/// that f32 holds must not overflow on the way (1 / (pi r^2) alone is beyond f32 for r below
+/// about 3e-20 m), and one beyond f32 is clamped to its largest value, never Inf.
+pub fn over_area(sum: Vec3, power_scale: f32, area: f32) -> Vec3 {
+    if area.is_nan() || area <= 0.0 {
+        return Vec3::ZERO;
+    }
+    let v = sum.as_dvec3() * (power_scale as f64 / area as f64);
+    v.min(glam::DVec3::splat(f32::MAX as f64)).as_vec3()
+}
+
 /// The caustic radiance estimate at a receiver point with unit normal `n` (facing the viewer),
 /// over the photons `found` by an N-nearest search within `settings.max_radius`, with `dist2`
 /// their squared distances to the point (same order, as the search reports them).
@@ -139,11 +150,7 @@ pub fn radiance_estimate<P: PhotonSample>(
         r2 = max_r2;
     }
     let result = |sum: Vec3, norm: f32| Estimate {
-        radiance: if norm > 0.0 {
-            sum * (power_scale / norm)
-        } else {
-            Vec3::ZERO
-        },
+        radiance: over_area(sum, power_scale, norm),
         radius: r2.max(0.0).sqrt(),
         found: found.len(),
     };
