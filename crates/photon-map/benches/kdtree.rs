@@ -13,7 +13,7 @@ use std::time::Instant;
 
 use glam::Vec3;
 use kiddo::{ImmutableKdTree, SquaredEuclidean};
-use photon_map::{NearestPhotons, Photon, PhotonMap};
+use photon_map::{NearestPhotons, Photon, PhotonMap, RangeSearch};
 use rayon::prelude::*;
 
 /// Counts live heap bytes, so each structure's memory is measured, not guessed.
@@ -156,8 +156,88 @@ fn measure(threads: usize, queries: &[Vec3], n: usize, structures: &[&Query<'_>]
     best.iter().map(|t| queries.len() as f64 / t).collect()
 }
 
+/// Range searches (every photon within r, the footprint estimate's query): bucketed and heap
+/// layouts against kiddo's unsorted `within`, on the same points.
+fn range_table(max_n: usize, n_queries: usize) {
+    println!();
+    println!(
+        "| photons | points | radius | mean found | kq/s bucketed | kq/s heap | kq/s kiddo | bucketed / kiddo | heap / kiddo |"
+    );
+    println!("|---|---|---|---|---|---|---|---|---|");
+    for n in [1_000_000usize, 10_000_000] {
+        if n > max_n {
+            continue;
+        }
+        for dist in [Dist::Uniform, Dist::Caustic] {
+            let mut rng = Rng(n as u64 ^ dist as u64 ^ 0x55);
+            let photons: Vec<Photon> = (0..n)
+                .map(|_| Photon::new(dist.sample(&mut rng), Vec3::ONE, Vec3::Y))
+                .collect();
+            let queries: Vec<Vec3> = (0..n_queries).map(|_| dist.sample(&mut rng)).collect();
+            let points: Vec<[f32; 3]> = photons.iter().map(|p| p.position).collect();
+            let bucketed = PhotonMap::bucketed_in_memory(photons.clone(), n as u64);
+            let heap = PhotonMap::balanced_in_memory(photons, n as u64);
+            let kiddo = ImmutableKdTree::<f32, 3>::new_from_slice(&points).unwrap();
+            let pool = rayon::ThreadPoolBuilder::new()
+                .num_threads(1)
+                .build()
+                .unwrap();
+            for radius in [0.003f32, 0.01, 0.03] {
+                let r2 = radius * radius;
+                let ours = |map: &PhotonMap| {
+                    let mut s = RangeSearch::new();
+                    let mut found = 0usize;
+                    for &q in &queries {
+                        map.for_each_within(q, r2, &mut s, |_, _| found += 1);
+                    }
+                    black_box(found)
+                };
+                let theirs = || {
+                    let mut found = 0usize;
+                    for q in &queries {
+                        found += kiddo
+                            .query(&q.to_array())
+                            .within::<SquaredEuclidean<f32>>(r2)
+                            .unsorted()
+                            .exclusive_boundaries()
+                            .execute()
+                            .len();
+                    }
+                    black_box(found)
+                };
+                let (mut tb, mut th, mut tk) = (f64::INFINITY, f64::INFINITY, f64::INFINITY);
+                let mut counts = [0usize; 3];
+                for _ in 0..ROUNDS {
+                    let (c, t) = time(|| pool.install(|| ours(&bucketed)));
+                    (tb, counts[0]) = (tb.min(t), c);
+                    let (c, t) = time(|| pool.install(|| ours(&heap)));
+                    (th, counts[1]) = (th.min(t), c);
+                    let (c, t) = time(|| pool.install(theirs));
+                    (tk, counts[2]) = (tk.min(t), c);
+                }
+                assert!(counts.iter().all(|&c| c == counts[0]), "{counts:?}");
+                let q = queries.len() as f64;
+                println!(
+                    "| {n:.0e} | {} | {radius} | {:.1} | {:.1} | {:.1} | {:.1} | {:.2} | {:.2} |",
+                    dist.name(),
+                    counts[0] as f64 / q,
+                    q / tb / 1e3,
+                    q / th / 1e3,
+                    q / tk / 1e3,
+                    tk / tb,
+                    tk / th,
+                );
+            }
+        }
+    }
+}
+
 fn main() {
     let max_n = env_f64("BENCH_MAX_N", 1e7) as usize;
+    if std::env::var_os("BENCH_RANGE_ONLY").is_some() {
+        range_table(max_n, env_f64("BENCH_QUERIES", 4_000.0) as usize);
+        return;
+    }
     let n_queries = env_f64("BENCH_QUERIES", 4_000.0) as usize;
     println!(
         "| photons | points | N | threads | build s: bucketed / heap / unbalanced / kiddo | bytes/photon: bucketed / heap / unbalanced / kiddo | kq/s bucketed | kq/s heap | kq/s unbalanced | kq/s kiddo | bucketed / kiddo | heap / kiddo | unbalanced / heap |"
@@ -240,4 +320,5 @@ fn main() {
             }
         }
     }
+    range_table(max_n, n_queries);
 }
