@@ -290,71 +290,16 @@ impl Path {
 mod tests {
     use super::*;
     use photon_map::PhotonMap;
-    use scene::{Light, LightKind, TriangleDesc};
+    use scene::{Light, TriangleDesc};
     use std::f32::consts::PI;
-
-    fn tri(p: [Vec3; 3], material: u32, object: u32) -> TriangleDesc {
-        TriangleDesc {
-            positions: p,
-            normals: None,
-            colors: None,
-            material,
-            object,
-        }
-    }
-
-    /// A closed axis-aligned box, counter-clockwise seen from outside (outward normals).
-    fn cuboid(lo: Vec3, hi: Vec3, material: u32, object: u32) -> Vec<TriangleDesc> {
-        let c = |x: usize, y: usize, z: usize| {
-            Vec3::new([lo.x, hi.x][x], [lo.y, hi.y][y], [lo.z, hi.z][z])
-        };
-        let quads = [
-            [c(0, 0, 0), c(0, 0, 1), c(0, 1, 1), c(0, 1, 0)], // -x
-            [c(1, 0, 0), c(1, 1, 0), c(1, 1, 1), c(1, 0, 1)], // +x
-            [c(0, 0, 0), c(1, 0, 0), c(1, 0, 1), c(0, 0, 1)], // -y
-            [c(0, 1, 0), c(0, 1, 1), c(1, 1, 1), c(1, 1, 0)], // +y
-            [c(0, 0, 0), c(0, 1, 0), c(1, 1, 0), c(1, 0, 0)], // -z
-            [c(0, 0, 1), c(1, 0, 1), c(1, 1, 1), c(0, 1, 1)], // +z
-        ];
-        quads
-            .iter()
-            .flat_map(|q| {
-                [
-                    tri([q[0], q[1], q[2]], material, object),
-                    tri([q[0], q[2], q[3]], material, object),
-                ]
-            })
-            .collect()
-    }
+    use test_kit::scenes::{cuboid, point_light as point, quad};
 
     fn floor(material: u32) -> Vec<TriangleDesc> {
-        let (a, b, c, d) = (
-            Vec3::new(-3.0, 0.0, -3.0),
-            Vec3::new(-3.0, 0.0, 3.0),
-            Vec3::new(3.0, 0.0, 3.0),
-            Vec3::new(3.0, 0.0, -3.0),
-        );
-        vec![tri([a, b, c], material, 0), tri([a, c, d], material, 0)]
-    }
-
-    fn point(position: Vec3, i: f32) -> Light {
-        Light {
-            name: "l".into(),
-            position,
-            intensity: Vec3::splat(i),
-            kind: LightKind::Point,
-        }
+        test_kit::scenes::floor(3.0, 0.0, material).to_vec()
     }
 
     fn scene(tris: Vec<TriangleDesc>, materials: Vec<Material>, lights: Vec<Light>) -> Scene {
-        Scene::from_triangles(
-            std::path::Path::new("test"),
-            tris,
-            materials,
-            lights,
-            vec![],
-        )
-        .unwrap()
+        test_kit::scenes::scene(tris, materials, lights, vec![])
     }
 
     fn radiance(scene: &Scene, origin: Vec3, dir: Vec3) -> Sample {
@@ -469,14 +414,17 @@ mod tests {
     fn mirror_reflects_with_its_reflectance() {
         let mut tris = floor(0);
         // A vertical mirror at x = -1 facing +x.
-        let (a, b, c, d) = (
-            Vec3::new(-1.0, 0.0, -1.0),
-            Vec3::new(-1.0, 0.0, 1.0),
-            Vec3::new(-1.0, 2.0, 1.0),
-            Vec3::new(-1.0, 2.0, -1.0),
-        );
-        tris.push(tri([a, b, c], 1, 1));
-        tris.push(tri([a, c, d], 1, 1));
+        tris.extend(quad(
+            [
+                Vec3::new(-1.0, 0.0, -1.0),
+                Vec3::new(-1.0, 0.0, 1.0),
+                Vec3::new(-1.0, 2.0, 1.0),
+                Vec3::new(-1.0, 2.0, -1.0),
+            ],
+            Vec3::X,
+            1,
+            1,
+        ));
         let materials = vec![
             Material::Lambert { albedo: Vec3::ONE },
             Material::Mirror {
@@ -505,17 +453,8 @@ mod tests {
     fn a_deep_specular_path_between_facing_mirrors_does_not_exhaust_the_stack() {
         // Two parallel perfect mirrors and an eye ray bouncing between them at normal
         // incidence until the depth limit: followed from an explicit stack, not recursion.
-        let quad = |y: f32, material: u32| {
-            let (a, b, c, d) = (
-                Vec3::new(-1.0, y, -1.0),
-                Vec3::new(-1.0, y, 1.0),
-                Vec3::new(1.0, y, 1.0),
-                Vec3::new(1.0, y, -1.0),
-            );
-            [tri([a, b, c], material, 0), tri([a, c, d], material, 0)]
-        };
-        let mut tris = quad(0.0, 0).to_vec();
-        tris.extend(quad(1.0, 0));
+        let mut tris = test_kit::scenes::floor(1.0, 0.0, 0).to_vec();
+        tris.extend(test_kit::scenes::floor(1.0, 1.0, 0));
         let s = scene(
             tris,
             vec![Material::Mirror {

@@ -134,69 +134,17 @@ pub fn trace_photon_observed(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use scene::{Light, LightKind, Material, TriangleDesc};
-    use std::path::Path;
-
-    /// Two triangles for the quad a, b, c, d (in order), with normal `n` (object `object`).
-    fn quad(p: [Vec3; 4], n: Vec3, material: u32, object: u32) -> [TriangleDesc; 2] {
-        let t = |a: Vec3, b: Vec3, c: Vec3| TriangleDesc {
-            positions: [a, b, c],
-            normals: Some([n; 3]),
-            colors: None,
-            material,
-            object,
-        };
-        [t(p[0], p[1], p[2]), t(p[0], p[2], p[3])]
-    }
-
-    /// A closed box with outward normals.
-    fn cuboid(lo: Vec3, hi: Vec3, material: u32, object: u32) -> Vec<TriangleDesc> {
-        let c = |i: usize| {
-            Vec3::new(
-                if i & 1 == 0 { lo.x } else { hi.x },
-                if i & 2 == 0 { lo.y } else { hi.y },
-                if i & 4 == 0 { lo.z } else { hi.z },
-            )
-        };
-        let faces = [
-            ([0, 2, 6, 4], -Vec3::X),
-            ([1, 5, 7, 3], Vec3::X),
-            ([0, 4, 5, 1], -Vec3::Y),
-            ([2, 3, 7, 6], Vec3::Y),
-            ([0, 1, 3, 2], -Vec3::Z),
-            ([4, 6, 7, 5], Vec3::Z),
-        ];
-        faces
-            .iter()
-            .flat_map(|(v, n)| quad([c(v[0]), c(v[1]), c(v[2]), c(v[3])], *n, material, object))
-            .collect()
-    }
+    use scene::{Material, TriangleDesc};
+    use test_kit::scenes::{cuboid, point_light, quad, smooth_sphere};
 
     fn floor(material: u32) -> [TriangleDesc; 2] {
-        quad(
-            [
-                Vec3::new(-2.0, 0.0, -2.0),
-                Vec3::new(-2.0, 0.0, 2.0),
-                Vec3::new(2.0, 0.0, 2.0),
-                Vec3::new(2.0, 0.0, -2.0),
-            ],
-            Vec3::Y,
-            material,
-            0,
-        )
+        test_kit::scenes::floor(2.0, 0.0, material)
     }
 
-    fn light() -> Light {
-        Light {
-            name: "l".into(),
-            position: Vec3::new(0.0, 2.0, 0.0),
-            intensity: Vec3::ONE,
-            kind: LightKind::Point,
-        }
-    }
-
+    /// A scene with one white 1 W/sr light at (0, 2, 0).
     fn scene(tris: Vec<TriangleDesc>, materials: Vec<Material>) -> Scene {
-        Scene::from_triangles(Path::new("test"), tris, materials, vec![light()], vec![]).unwrap()
+        let light = point_light(Vec3::new(0.0, 2.0, 0.0), 1.0);
+        test_kit::scenes::scene(tris, materials, vec![light], vec![])
     }
 
     /// Mean stored power and its standard error over `n` photons sent straight down from
@@ -347,36 +295,6 @@ mod tests {
         );
     }
 
-    /// A UV sphere with smooth (radial) vertex normals: its shading normals differ most from
-    /// the facets' at a coarse tessellation.
-    fn smooth_sphere(centre: Vec3, r: f32, rings: u32, segments: u32) -> Vec<TriangleDesc> {
-        let v = |i: u32, j: u32| {
-            let (t, p) = (
-                std::f32::consts::PI * i as f32 / rings as f32,
-                std::f32::consts::TAU * j as f32 / segments as f32,
-            );
-            Vec3::new(t.sin() * p.cos(), t.cos(), t.sin() * p.sin())
-        };
-        let mut tris = Vec::new();
-        for i in 0..rings {
-            for j in 0..segments {
-                let (a, b, c, d) = (v(i, j), v(i + 1, j), v(i + 1, j + 1), v(i, j + 1));
-                for t in [[a, c, b], [a, d, c]] {
-                    if (t[1] - t[0]).cross(t[2] - t[0]).length() > 1e-9 {
-                        tris.push(TriangleDesc {
-                            positions: t.map(|n| centre + r * n),
-                            normals: Some(t),
-                            colors: None,
-                            material: 1,
-                            object: 1,
-                        });
-                    }
-                }
-            }
-        }
-        tris
-    }
-
     #[test]
     fn at_a_smooth_spheres_silhouette_photons_take_the_branches_eye_rays_do() {
         // Rays grazing a coarse smooth glass sphere meet facets whose shading normal would
@@ -384,7 +302,7 @@ mod tests {
         // geometric normal. Photons must follow exactly the branches it gives the eye tracer,
         // the reflection with probability F.
         let mut tris = floor(0).to_vec();
-        tris.extend(smooth_sphere(Vec3::new(0.0, 1.0, 0.0), 0.5, 6, 12));
+        tris.extend(smooth_sphere(Vec3::new(0.0, 1.0, 0.0), 0.5, 6, 12, 1, 1));
         let s = scene(
             tris,
             vec![

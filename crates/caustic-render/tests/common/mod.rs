@@ -8,34 +8,14 @@ use caustic_render::film::Layers;
 use caustic_render::stats::Counters;
 use caustic_render::view::{ViewSettings, render_view};
 use caustic_render::whitted::{CausticMap, TraceSettings, Whitted};
-use glam::{Mat3, Quat, Vec3};
+use glam::Vec3;
 use photon_map::PhotonMap;
-use scene::{Camera, Light, LightKind, Material, Scene, TriangleDesc};
+use scene::{Light, LightKind, Material, Scene};
 
-pub fn look_at(name: &str, eye: Vec3, target: Vec3, yfov_deg: f32, w: u32, h: u32) -> Camera {
-    let f = (target - eye).normalize();
-    let r = f.cross(Vec3::Y).normalize();
-    let u = r.cross(f);
-    Camera {
-        name: name.into(),
-        position: eye,
-        rotation: Quat::from_mat3(&Mat3::from_cols(r, u, -f)),
-        yfov: yfov_deg.to_radians(),
-        width: w,
-        height: h,
-    }
-}
-
-fn quad(c: [Vec3; 4], n: Vec3, material: u32, object: u32) -> [TriangleDesc; 2] {
-    let t = |a: usize, b: usize, d: usize| TriangleDesc {
-        positions: [c[a], c[b], c[d]],
-        normals: Some([n; 3]),
-        colors: None,
-        material,
-        object,
-    };
-    [t(0, 1, 2), t(0, 2, 3)]
-}
+#[allow(unused_imports)]
+pub use test_kit::bins::{bin as workspace_bin, root};
+pub use test_kit::scenes::look_at;
+use test_kit::scenes::quad;
 
 /// The mirror scene with the given floor material, rendered at `w` x `h`.
 pub fn mirror_scene(floor: Material, w: u32, h: u32) -> Scene {
@@ -137,35 +117,6 @@ pub fn render_counted(
     );
     assert_eq!(view.counters.non_finite_samples, 0);
     (view.layers, view.counters)
-}
-
-/// Path of another workspace binary (photon-balance, photon-trace) in this test's profile
-/// directory, built when absent.
-pub fn workspace_bin(name: &str) -> std::path::PathBuf {
-    let exe = std::env::current_exe().expect("test executable path");
-    let dir = exe
-        .parent()
-        .and_then(|d| d.parent())
-        .expect("target/<profile>/deps")
-        .to_path_buf();
-    let path = dir.join(format!("{name}{}", std::env::consts::EXE_SUFFIX));
-    if !path.exists() {
-        let mut cargo = std::process::Command::new(env!("CARGO"));
-        cargo.args(["build", "-q", "-p", name, "--bin", name]);
-        if dir.file_name().is_some_and(|p| p == "release") {
-            cargo.arg("--release");
-        }
-        assert!(
-            cargo.status().expect("cargo build").success(),
-            "building {name}"
-        );
-    }
-    path
-}
-
-/// The workspace root (where scenes/ lives).
-pub fn root() -> std::path::PathBuf {
-    std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
 }
 
 /// Writes the analytic caustic photons of the mirror scene as a stream tagged with the scene
