@@ -10,7 +10,7 @@ use std::time::Instant;
 
 use glam::Vec3;
 use photon_trace::rng::PhotonRng;
-use photon_trace::{Aiming, Emitter, Shard, trace_batch};
+use photon_trace::{Aiming, Emitter, Sequence, Shard, trace_batch};
 use rayon::prelude::*;
 use scene::{Light, LightKind, Material, Scene, TriangleDesc};
 
@@ -122,14 +122,18 @@ fn main() {
         let scene = many_mirrors(n);
         for aiming in [Aiming::Cones, Aiming::Projected] {
             let t = Instant::now();
-            let emitter = Emitter::new(&scene, photons, aiming);
+            let emitter = Emitter::new(&scene, photons, aiming, Sequence::R2);
             let setup = t.elapsed().as_secs_f64();
             let c0 = cpu_seconds();
             let emitted: u64 = (0..photons.div_ceil(4096))
                 .into_par_iter()
                 .map(|c| {
                     (c * 4096..((c + 1) * 4096).min(photons))
-                        .filter(|&k| emitter.emit(&scene, k, &mut PhotonRng::new(1, k)).is_some())
+                        .filter(|&k| {
+                            emitter
+                                .emit(&scene, 1, k, &mut PhotonRng::new(1, k))
+                                .is_some()
+                        })
                         .count() as u64
                 })
                 .sum();

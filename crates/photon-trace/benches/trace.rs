@@ -18,7 +18,7 @@ use std::time::Instant;
 
 use glam::Vec3;
 use photon_trace::rng::PhotonRng;
-use photon_trace::{Aiming, Emitter, Shard, trace_batch, trace_photon_observed};
+use photon_trace::{Aiming, Emitter, Sequence, Shard, trace_batch, trace_photon_observed};
 use rayon::prelude::*;
 use scene::{Ray, Scene};
 
@@ -83,7 +83,7 @@ fn ray_rate(scene: &Scene, n: u64, full: bool) -> f64 {
 }
 
 fn photon_rate(scene: &Scene, n: u64, aiming: Aiming) -> (f64, u64) {
-    let emitter = Emitter::new(scene, n, aiming);
+    let emitter = Emitter::new(scene, n, aiming, Sequence::R2);
     let ((caustics, counts), _, cpu) =
         timed(|| trace_batch(scene, &emitter, 1, Shard::WHOLE, 0..n));
     std::hint::black_box(caustics);
@@ -92,11 +92,11 @@ fn photon_rate(scene: &Scene, n: u64, aiming: Aiming) -> (f64, u64) {
 
 /// The rays the tracer casts for photons 0..n (seed 1, as in `photon_rate`).
 fn record_rays(scene: &Scene, n: u64, aiming: Aiming) -> Vec<Ray> {
-    let emitter = Emitter::new(scene, n, aiming);
+    let emitter = Emitter::new(scene, n, aiming, Sequence::R2);
     let mut rays = Vec::new();
     for k in 0..n {
         let mut rng = PhotonRng::new(1, k);
-        if let Some(e) = emitter.emit(scene, k, &mut rng) {
+        if let Some(e) = emitter.emit(scene, 1, k, &mut rng) {
             trace_photon_observed(scene, e.origin, e.direction, e.power, &mut rng, &mut |r| {
                 rays.push(*r)
             });

@@ -1,5 +1,10 @@
 //! The photons of a run: which light emits photon `k`, in which direction, with which power.
 //!
+//! Which light: the lights take contiguous ranges of the photon numbers in proportion to their
+//! power ([`crate::shard::split`]), so each light's share is exact, not drawn. The direction
+//! inside the light's [`Aim`]: from the two numbers of the run's [`Sequence`] (a
+//! low-discrepancy sequence by default), or from the photon's random numbers.
+//!
 //! Power normalisation (shared with the renderer): a photon's stored power is what it would carry
 //! if the whole run had emitted ONE photon: `I(w) / pdf(w) * P / n_light` for photon direction `w`
 //! drawn with density `pdf` over the light's aimed region, `P` photons in the run and `n_light`
@@ -11,9 +16,11 @@ use std::ops::Range;
 use glam::Vec3;
 use scene::{Light, LightKind, Ray, Scene};
 
-use crate::emission::{Aim, Bounds, Cone};
+use crate::aim::Aim;
+use crate::cone::{Bounds, Cone};
 use crate::projection::ProjectionMap;
 use crate::rng::PhotonRng;
+use crate::sequence::{Sequence, r2};
 use crate::shard::split;
 
 /// One light's share of the run.
@@ -34,11 +41,12 @@ pub struct LightPlan {
 pub struct Emitter {
     pub total: u64,
     pub lights: Vec<LightPlan>,
+    pub sequence: Sequence,
 }
 
 /// One emitted photon: origin, unit direction, power (normalised as above).
 #[derive(Clone, Copy, Debug)]
-pub struct Emission {
+pub struct EmittedPhoton {
     pub origin: Vec3,
     pub direction: Vec3,
     pub power: Vec3,
@@ -61,8 +69,8 @@ pub const MAP_ROWS: u32 = 256;
 
 impl Emitter {
     /// Split `total` photons between the scene's lights in proportion to their power, each
-    /// aimed at the scene's specular objects as `aiming` says.
-    pub fn new(scene: &Scene, total: u64, aiming: Aiming) -> Emitter {
+    /// aimed at the scene's specular objects as `aiming` says, directions from `sequence`.
+    pub fn new(scene: &Scene, total: u64, aiming: Aiming, sequence: Sequence) -> Emitter {
         let objects: Vec<Bounds> = scene
             .specular_objects()
             .iter()
@@ -125,17 +133,33 @@ impl Emitter {
                 }
             })
             .collect();
-        Emitter { total, lights }
+        Emitter {
+            total,
+            lights,
+            sequence,
+        }
     }
 
-    /// Photon `k` of the run (None when its light has nothing to aim at). Consumes the first
-    /// draws of `rng`.
-    pub fn emit(&self, scene: &Scene, k: u64, rng: &mut PhotonRng) -> Option<Emission> {
+    /// Photon `k` of the run of `seed` (None when its light has nothing to aim at). With the
+    /// random sequence, consumes the first draws of `rng` (photon `k`'s generator).
+    pub fn emit(
+        &self,
+        scene: &Scene,
+        seed: u64,
+        k: u64,
+        rng: &mut PhotonRng,
+    ) -> Option<EmittedPhoton> {
         let plan = self.lights.iter().find(|p| p.range.contains(&k))?;
-        let (direction, inv_pdf) = plan.aim.sample(rng)?;
+        let (direction, inv_pdf) = match self.sequence {
+            Sequence::Random => plan.aim.sample(rng)?,
+            Sequence::R2 => {
+                let [u, v] = r2(seed, plan.light as u64, k);
+                plan.aim.sample_at(u, v)?
+            }
+        };
         let intensity = scene.lights[plan.light].radiant_intensity(direction);
         let power = (intensity.as_dvec3() * (inv_pdf * plan.scale)).as_vec3();
-        Some(Emission {
+        Some(EmittedPhoton {
             origin: plan.position,
             direction,
             power,
@@ -195,13 +219,19 @@ mod tests {
         ];
         let s = scene_with(lights);
         let total = 10_000;
-        let e = Emitter::new(&s, total, Aiming::Cones);
+        for sequence in [Sequence::Random, Sequence::R2] {
+            one_photon_normalisation(&s, total, sequence);
+        }
+    }
+
+    fn one_photon_normalisation(s: &Scene, total: u64, sequence: Sequence) {
+        let e = Emitter::new(s, total, Aiming::Cones, sequence);
         assert_eq!(e.lights[0].range, 0..2500);
         assert_eq!(e.lights[1].range, 2500..10_000);
         let obj = s.specular_objects()[0];
         let mut sum = glam::DVec3::ZERO;
         for k in 0..total {
-            let em = e.emit(&s, k, &mut PhotonRng::new(3, k)).unwrap();
+            let em = e.emit(s, 3, k, &mut PhotonRng::new(3, k)).unwrap();
             let plan = &e.lights[if k < 2500 { 0 } else { 1 }];
             assert_eq!(em.origin, plan.position);
             // Inside the aimed cone (and so towards the object's bounds).
@@ -234,37 +264,38 @@ mod tests {
         };
         // A 1 degree spot is narrower than the object's cone (about 3.4 degrees): emission
         // stays inside the spot, and the photons carry exactly the spot's power.
-        for direction in [Vec3::NEG_Y, Vec3::Y] {
-            let s = scene_with(vec![spot(direction, 0.5, 1.0)]);
-            let n = 200_000;
-            let e = Emitter::new(&s, n, Aiming::Cones);
-            let cos_outer = 1.0f32.to_radians().cos();
-            let mut total = 0.0f64;
-            for k in 0..n {
-                let em = e.emit(&s, k, &mut PhotonRng::new(5, k)).unwrap();
-                assert!(em.direction.dot(direction) >= cos_outer - 1e-6);
-                total += em.power.x as f64;
+        // The falloff is smooth, so the low-discrepancy emission's error is far smaller.
+        for (sequence, tolerance) in [(Sequence::Random, 0.01), (Sequence::R2, 0.001)] {
+            for direction in [Vec3::NEG_Y, Vec3::Y] {
+                let s = scene_with(vec![spot(direction, 0.5, 1.0)]);
+                let n = 200_000;
+                let e = Emitter::new(&s, n, Aiming::Cones, sequence);
+                let cos_outer = 1.0f32.to_radians().cos();
+                let mut total = 0.0f64;
+                for k in 0..n {
+                    let em = e.emit(&s, 5, k, &mut PhotonRng::new(5, k)).unwrap();
+                    assert!(em.direction.dot(direction) >= cos_outer - 1e-6);
+                    total += em.power.x as f64;
+                }
+                let exact = s.lights[0].solid_angle() as f64;
+                let rel = total / n as f64 / exact - 1.0;
+                assert!(rel.abs() < tolerance, "{sequence}: {total} vs {exact}");
             }
-            let exact = s.lights[0].solid_angle() as f64;
-            assert!(
-                (total / n as f64 / exact - 1.0).abs() < 0.01,
-                "{total} vs {exact}"
-            );
         }
         // A wide spot aimed at the object: emission towards the object, full intensity there;
         // aimed away: towards the object, but with no power.
         let towards = scene_with(vec![spot(Vec3::NEG_Y, 30.0, 40.0)]);
-        let e = Emitter::new(&towards, 1000, Aiming::Cones);
+        let e = Emitter::new(&towards, 1000, Aiming::Cones, Sequence::R2);
         let omega = e.lights[0].aim.total_solid_angle();
         assert!(omega < 0.05, "aimed at the object: {omega} sr");
         for k in 0..1000 {
-            let em = e.emit(&towards, k, &mut PhotonRng::new(0, k)).unwrap();
+            let em = e.emit(&towards, 0, k, &mut PhotonRng::new(0, k)).unwrap();
             assert!((em.power.x as f64 - omega).abs() < 1e-5 * omega);
         }
         let away = scene_with(vec![spot(Vec3::Y, 30.0, 40.0)]);
-        let e = Emitter::new(&away, 1000, Aiming::Cones);
+        let e = Emitter::new(&away, 1000, Aiming::Cones, Sequence::R2);
         for k in 0..1000 {
-            let em = e.emit(&away, k, &mut PhotonRng::new(0, k)).unwrap();
+            let em = e.emit(&away, 0, k, &mut PhotonRng::new(0, k)).unwrap();
             assert_eq!(em.power, Vec3::ZERO);
         }
     }

@@ -4,37 +4,49 @@
 //! roulette, total internal reflection, Beer's law, nested dielectrics) and stored where they
 //! first land on a non-specular surface after at least one specular bounce (paths L S+ D).
 //!
-//! - [`emission`]: bounding cones of the specular objects seen from a light, sampled over their
-//!   union without double counting; [`projection`]: the projection map mixed in with them;
+//! - [`cone`]: the cone of directions from a light towards one specular object; [`aim`]: one
+//!   light's emission region, the union of its cones sampled without double counting (indexed
+//!   by direction in [`cone_grid`]), with the [`projection`] map mixed in; [`sequence`]: the
+//!   numbers that place each photon's direction (a low-discrepancy sequence or random);
 //!   [`emitter`]: photons split between lights by power, and the power normalisation (a stored
 //!   photon carries the power it would have if the run had emitted one photon in total).
 //! - [`trace`]: one photon's path; [`mod@run`]: batches in parallel, streamed out in order.
 //! - [`rng`]: counter-based random numbers; [`shard`]: `--shard i/n` blocks of the sequence.
 //!
-//! The run is deterministic: photon `k`'s random numbers depend only on `(seed, k)`
-//! ([`rng::PhotonRng`]), so the output is the same for any thread count, and shards
-//! (`--shard i/n`, [`shard::Shard`]) are contiguous blocks of the one photon sequence.
+//! The run is deterministic: photon `k`'s numbers depend only on `(seed, k)` ([`rng::PhotonRng`],
+//! [`sequence`]), so the output is the same for any thread count, and shards (`--shard i/n`,
+//! [`shard::Shard`]) are interleaved parts of the one photon sequence.
 //!
 //! ```no_run
-//! use photon_trace::{Aiming, Options, Shard, run};
+//! use photon_trace::{Aiming, Options, Sequence, Shard, run};
 //! let scene = scene::Scene::load("scenes/mirror.gltf".as_ref()).unwrap();
-//! let opts = Options { photons: 100_000, seed: 1, shard: Shard::WHOLE, aiming: Aiming::Projected };
+//! let opts = Options {
+//!     photons: 100_000,
+//!     seed: 1,
+//!     shard: Shard::WHOLE,
+//!     aiming: Aiming::Projected,
+//!     sequence: Sequence::R2,
+//! };
 //! let (bytes, stats) = run(&scene, "mirror", 0, &opts, Vec::new(), &mut |_| {}).unwrap();
 //! eprintln!("{} stored, {} bytes", stats.photons_stored, bytes.len());
 //! ```
 
-pub mod emission;
+pub mod aim;
+pub mod cone;
+pub mod cone_grid;
 pub mod emitter;
 pub mod output;
 pub mod projection;
 pub mod rng;
 pub mod run;
+pub mod sequence;
 pub mod shard;
 pub mod stats;
 pub mod trace;
 
-pub use emitter::{Aiming, Emitter};
+pub use emitter::{Aiming, EmittedPhoton, Emitter};
 pub use run::{Options, run, trace_batch, trace_range};
+pub use sequence::Sequence;
 pub use shard::Shard;
 pub use stats::{Counts, RunStats};
 pub use trace::{Caustic, Fate, MAX_BOUNCES, trace_photon, trace_photon_observed};

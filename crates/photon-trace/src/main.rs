@@ -6,8 +6,9 @@ use std::process::ExitCode;
 
 use anyhow::{Context, Result, bail};
 use clap::Parser;
+use clap::builder::TypedValueParser;
 use photon_trace::output::{is_broken_pipe, write_atomically};
-use photon_trace::{Aiming, Options, RunStats, Shard, run};
+use photon_trace::{Aiming, Options, RunStats, Sequence, Shard, run};
 
 /// Emit photons towards the specular objects of a glTF scene, follow them through mirrors and
 /// glass, and write the caustic photons (an unbalanced photon stream) to stdout or a file.
@@ -35,6 +36,13 @@ struct Args {
     /// aiming does not bias; converges far more slowly).
     #[arg(long, hide = true, value_enum, default_value_t = Aiming::Projected)]
     emission: Aiming,
+    /// Where the photons' emission directions come from: r2 (default), a randomly shifted
+    /// low-discrepancy sequence that spreads them evenly (lower error at the same photon
+    /// count), or random (independent random numbers).
+    #[arg(long, default_value_t = Sequence::R2,
+          value_parser = clap::builder::PossibleValuesParser::new(Sequence::NAMES)
+              .map(|s| s.parse::<Sequence>().expect("a listed name")))]
+    sequence: Sequence,
 }
 
 fn main() -> ExitCode {
@@ -66,6 +74,7 @@ fn real_main() -> Result<()> {
         seed: args.seed,
         shard: args.shard,
         aiming: args.emission,
+        sequence: args.sequence,
     };
     if !scene.has_specular() {
         eprintln!(

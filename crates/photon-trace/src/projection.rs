@@ -5,7 +5,7 @@
 //!
 //! The map is built by casting a few rays per cell and then grown by one cell in every
 //! direction, so it may still miss a thin object. It is therefore used only as one part of a
-//! mixture with the conservative bounding cones ([`crate::emission::Aim`]): the density of the
+//! mixture with the conservative bounding cones ([`crate::aim::Aim`]): the density of the
 //! mixture is positive wherever a cone is, so the estimate stays unbiased, and the map puts most
 //! photons where they make caustics.
 
@@ -21,6 +21,8 @@ pub struct ProjectionMap {
     mask: Vec<u64>,
     /// The marked cells, in index order (for uniform choice).
     marked: Vec<u32>,
+    /// Where each row's marked cells start in `marked` (rows + 1 offsets).
+    row_start: Vec<u32>,
 }
 
 /// Rays cast per cell while building (a fixed 2 x 2 stratified pattern: no randomness, so every
@@ -79,11 +81,15 @@ impl ProjectionMap {
         if marked.is_empty() {
             return None;
         }
+        let row_start = (0..=rows)
+            .map(|r| marked.partition_point(|&c| c < r * cols) as u32)
+            .collect();
         Some(ProjectionMap {
             rows,
             cols,
             mask,
             marked,
+            row_start,
         })
     }
 
@@ -122,6 +128,30 @@ impl ProjectionMap {
         let k = ((pick * self.marked.len() as f64) as usize).min(self.marked.len() - 1);
         let cell = self.marked[k];
         (cell_direction(self.rows, self.cols, cell, u, v), cell)
+    }
+
+    /// A direction uniform over the marked cells, and its cell, from a point of the unit
+    /// square: `v` chooses the row by the rows' shares of the marked cells and the height
+    /// inside it, `u` the cell among the row's marked cells and the angle inside it (the
+    /// inverse of the marginal and conditional distributions). Measure-preserving, and
+    /// continuous inside every run of marked cells and across rows that mark the same
+    /// columns, so a well-stratified point set stays well stratified.
+    pub fn sample_at(&self, u: f64, v: f64) -> (Vec3, u32) {
+        let m = self.marked.len();
+        let t = v * m as f64;
+        let row = (self.marked[(t as usize).min(m - 1)] / self.cols) as usize;
+        let (a, b) = (self.row_start[row] as f64, self.row_start[row + 1] as f64);
+        let height = ((t - a) / (b - a)).clamp(0.0, 1.0);
+        let s = u * (b - a);
+        let j = (s as usize).min((b - a) as usize - 1);
+        let cell = self.marked[a as usize + j];
+        let across = (s - j as f64).clamp(0.0, 1.0);
+        let (r, c) = (row as f64, (cell % self.cols) as f64);
+        let z = 1.0 - 2.0 * (r + height) / self.rows as f64;
+        let phi = std::f64::consts::TAU * (c + across) / self.cols as f64;
+        let sin = (1.0 - z * z).max(0.0).sqrt();
+        let d = glam::DVec3::new(sin * phi.cos(), sin * phi.sin(), z);
+        (d.as_vec3().normalize(), cell)
     }
 }
 

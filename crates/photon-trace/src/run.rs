@@ -11,6 +11,7 @@ use scene::Scene;
 
 use crate::emitter::{Aiming, Emitter};
 use crate::rng::PhotonRng;
+use crate::sequence::Sequence;
 use crate::shard::Shard;
 use crate::stats::{Counts, LightStats, RunStats};
 use crate::trace::{Caustic, Fate, trace_photon};
@@ -30,6 +31,8 @@ pub struct Options {
     /// Where photons are emitted (the default aims through a projection map; uniform is the
     /// unbiasedness reference, much slower to converge).
     pub aiming: Aiming,
+    /// Where the emission's numbers come from (low-discrepancy by default).
+    pub sequence: Sequence,
 }
 
 /// Traces the shard's photons `local` (its j-th photon is the run's `shard.global(j)`) and
@@ -47,7 +50,7 @@ pub fn trace_range(
         let k = shard.global(j);
         counts.emitted += 1;
         let mut rng = PhotonRng::new(seed, k);
-        let Some(e) = emitter.emit(scene, k, &mut rng) else {
+        let Some(e) = emitter.emit(scene, seed, k, &mut rng) else {
             counts.absorbed += 1;
             continue;
         };
@@ -105,7 +108,7 @@ pub fn run<W: Write>(
     progress: &mut dyn FnMut(u64),
 ) -> Result<(W, RunStats), MapError> {
     let start = Instant::now();
-    let emitter = Emitter::new(scene, opts.photons, opts.aiming);
+    let emitter = Emitter::new(scene, opts.photons, opts.aiming, opts.sequence);
     let range = 0..opts.shard.len(opts.photons);
     let info = StreamInfo {
         scene_hash,

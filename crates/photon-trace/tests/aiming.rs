@@ -1,11 +1,13 @@
 //! Aiming at the specular objects must not bias: the caustic power reaching the floor with
 //! aimed emission equals the power with uniform emission over the whole sphere, within the
-//! Monte Carlo error (4 combined standard errors).
+//! Monte Carlo error (4 combined standard errors), with either emission sequence (the random
+//! reference is the independent random emission; the photons' own standard error is an
+//! overestimate for the low-discrepancy one).
 
 use std::path::PathBuf;
 
 use glam::DVec3;
-use photon_trace::{Aiming, Emitter, Shard, trace_batch};
+use photon_trace::{Aiming, Emitter, Sequence, Shard, trace_batch};
 use scene::Scene;
 
 fn load(name: &str) -> Scene {
@@ -14,8 +16,14 @@ fn load(name: &str) -> Scene {
 }
 
 /// Caustic power stored (per channel: mean over emitted photons) and its standard error.
-fn caustic_power(scene: &Scene, photons: u64, seed: u64, aiming: Aiming) -> (DVec3, DVec3) {
-    let emitter = Emitter::new(scene, photons, aiming);
+fn caustic_power(
+    scene: &Scene,
+    photons: u64,
+    seed: u64,
+    aiming: Aiming,
+    sequence: Sequence,
+) -> (DVec3, DVec3) {
+    let emitter = Emitter::new(scene, photons, aiming, sequence);
     let (caustics, counts) = trace_batch(scene, &emitter, seed, Shard::WHOLE, 0..photons);
     assert_eq!(counts.emitted, photons);
     let n = photons as f64;
@@ -31,14 +39,22 @@ fn caustic_power(scene: &Scene, photons: u64, seed: u64, aiming: Aiming) -> (DVe
 
 fn check(name: &str, aimed_photons: u64, uniform_photons: u64) {
     let scene = load(name);
-    let (u, eu) = caustic_power(&scene, uniform_photons, 2, Aiming::Uniform);
-    for aiming in [Aiming::Projected, Aiming::Cones] {
-        let (a, ea) = caustic_power(&scene, aimed_photons, 1, aiming);
-        eprintln!(
-            "{name}: {aiming:?} {} +- {}, uniform {} +- {}",
-            a.x, ea.x, u.x, eu.x
-        );
-        compare(name, aiming, (a, ea), (u, eu));
+    let (u, eu) = caustic_power(
+        &scene,
+        uniform_photons,
+        2,
+        Aiming::Uniform,
+        Sequence::Random,
+    );
+    for sequence in [Sequence::Random, Sequence::R2] {
+        for aiming in [Aiming::Projected, Aiming::Cones] {
+            let (a, ea) = caustic_power(&scene, aimed_photons, 1, aiming, sequence);
+            eprintln!(
+                "{name}: {aiming:?}, {sequence} {} +- {}, uniform {} +- {}",
+                a.x, ea.x, u.x, eu.x
+            );
+            compare(name, aiming, (a, ea), (u, eu));
+        }
     }
 }
 

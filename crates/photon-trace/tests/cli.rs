@@ -36,17 +36,24 @@ fn trace(scene: &Path, args: &[&str], threads: usize) -> Vec<u8> {
 #[test]
 fn same_seed_gives_identical_bytes_with_one_and_two_threads() {
     // More than one batch (65536 photons) so the batch seams are covered.
-    for name in ["ring", "sphere"] {
+    for (name, sequence) in [("ring", "r2"), ("sphere", "r2"), ("ring", "random")] {
         let s = scene(name);
-        let args = ["--photons", "150000", "--seed", "5"];
+        let args = ["--photons", "150000", "--seed", "5", "--sequence", sequence];
         let one = trace(&s, &args, 1);
         let two = trace(&s, &args, 2);
-        assert!(one == two, "{name}: output differs between 1 and 2 threads");
+        assert!(
+            one == two,
+            "{name}, {sequence}: output differs between 1 and 2 threads"
+        );
         let (header, photons) = read_stream(&one[..], name).unwrap();
         assert_eq!(header.photons_emitted, 150_000);
         assert!(!photons.is_empty());
         // A different seed gives different photons.
-        let other = trace(&s, &["--photons", "150000", "--seed", "6"], 2);
+        let other = trace(
+            &s,
+            &["--photons", "150000", "--seed", "6", "--sequence", sequence],
+            2,
+        );
         assert!(other != one);
     }
 }
@@ -71,24 +78,34 @@ fn normalised_power(photons: &[photon_map::Photon], emitted: u64) -> f64 {
 
 #[test]
 fn shards_hold_exactly_the_single_runs_photons() {
+    // Four shards: a power of two, where the photons of one shard would all fall in one
+    // quarter of a Sobol' sequence's first dimension (the R2 sequence spreads them evenly).
+    for sequence in ["r2", "random"] {
+        shards_of(sequence, 4);
+    }
+}
+
+fn shards_of(sequence: &str, n: u32) {
     let s = scene("sphere");
-    let (whole_header, whole) =
-        read_stream(&trace(&s, &["--photons", "100000"], 2)[..], "whole").unwrap();
+    let base = ["--photons", "100000", "--sequence", sequence];
+    let (whole_header, whole) = read_stream(&trace(&s, &base, 2)[..], "whole").unwrap();
     let mut parts = Vec::new();
     let mut emitted = 0;
     let whole_power = normalised_power(&whole, whole_header.photons_emitted);
-    for i in 0..3 {
-        let shard = format!("{i}/3");
-        let bytes = trace(&s, &["--photons", "100000", "--shard", &shard], 2);
+    for i in 0..n {
+        let shard = format!("{i}/{n}");
+        let mut args = base.to_vec();
+        args.extend(["--shard", &shard]);
+        let bytes = trace(&s, &args, 2);
         let (h, p) = read_stream(&bytes[..], &shard).unwrap();
-        assert_eq!(h.shard, (i, 3));
+        assert_eq!(h.shard, (i, n));
         emitted += h.photons_emitted;
         // Interleaved shards: each one alone is a fair, correctly normalised sample (a few
-        // per cent of Monte Carlo noise at 33k photons).
+        // per cent of Monte Carlo noise at 25k photons).
         let power = normalised_power(&p, h.photons_emitted);
         assert!(
             (power / whole_power - 1.0).abs() < 0.03,
-            "shard {shard}: {power} vs {whole_power}"
+            "{sequence}, shard {shard}: {power} vs {whole_power}"
         );
         parts.extend(p);
     }
@@ -99,7 +116,10 @@ fn shards_hold_exactly_the_single_runs_photons() {
     let mut b: Vec<[u8; 20]> = whole.iter().map(record).collect();
     a.sort_unstable();
     b.sort_unstable();
-    assert!(a == b, "the shards' photons differ from the single run's");
+    assert!(
+        a == b,
+        "{sequence}: the shards' photons differ from the single run's"
+    );
 }
 
 #[test]

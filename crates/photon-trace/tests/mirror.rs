@@ -2,12 +2,14 @@
 //! image source l' = (-1.5, 0.5, 0), E(p) = I (l' - p).y / |l' - p|^3 wherever the segment
 //! p -> l' crosses the mirror rectangle. The power stored on the floor must match the integral
 //! of E over that region within the Monte Carlo error, and every stored photon must point at l'.
+//! Both emissions (independent random numbers and the low-discrepancy sequence) are checked,
+//! the latter also over independent seeds, where its spread is measured against the random's.
 
 use std::path::PathBuf;
 
 use glam::DVec3;
 use photon_map::Photon;
-use photon_trace::{Aiming, Emitter, Shard, trace_batch};
+use photon_trace::{Aiming, Emitter, Sequence, Shard, trace_batch};
 use scene::Scene;
 
 fn scene_path(name: &str) -> PathBuf {
@@ -100,14 +102,18 @@ fn mirror_scene() -> Scene {
 #[test]
 fn floor_caustic_power_matches_the_closed_form() {
     let scene = mirror_scene();
-    for aiming in [Aiming::Projected, Aiming::Cones] {
-        closed_form_check(&scene, aiming);
+    for sequence in [Sequence::Random, Sequence::R2] {
+        for aiming in [Aiming::Projected, Aiming::Cones] {
+            closed_form_check(&scene, aiming, sequence);
+        }
     }
 }
 
-fn closed_form_check(scene: &Scene, aiming: Aiming) {
+/// The photons' own standard error (exact for independent photons, an overestimate for the
+/// low-discrepancy sequence's, whose errors are smaller than independent ones').
+fn closed_form_check(scene: &Scene, aiming: Aiming, sequence: Sequence) {
     let photons = 400_000u64;
-    let emitter = Emitter::new(scene, photons, aiming);
+    let emitter = Emitter::new(scene, photons, aiming, sequence);
     let (caustics, counts) = trace_batch(scene, &emitter, 17, Shard::WHOLE, 0..photons);
     assert_eq!(counts.emitted, photons);
     assert_eq!(counts.stored as usize, caustics.len());
@@ -141,14 +147,14 @@ fn closed_form_check(scene: &Scene, aiming: Aiming) {
     let err = ((sum2 / n - mean * mean) / n).map(f64::sqrt);
     let expected = analytic_floor_power();
     eprintln!(
-        "{aiming:?}: floor caustic power traced {} +- {} W ({} of {photons} photons stored), closed form {expected} W",
+        "{aiming:?}, {sequence}: floor caustic power traced {} +- {} W ({} of {photons} photons stored), closed form {expected} W",
         mean.y, err.y, counts.stored
     );
     for ch in 0..3 {
         let (m, e) = (mean[ch], err[ch]);
         assert!(
             (m - expected).abs() < 4.0 * e,
-            "{aiming:?} channel {ch}: traced {m} +- {e} W, closed form {expected} W"
+            "{aiming:?}, {sequence}, channel {ch}: traced {m} +- {e} W, closed form {expected} W"
         );
         // The bound must be meaningful: a few per cent at most.
         assert!(e < 0.02 * expected, "error bar {e} too wide for {expected}");
@@ -159,7 +165,7 @@ fn closed_form_check(scene: &Scene, aiming: Aiming) {
 fn stored_directions_point_at_the_image_source() {
     let scene = mirror_scene();
     let photons = 50_000u64;
-    let emitter = Emitter::new(&scene, photons, Aiming::Projected);
+    let emitter = Emitter::new(&scene, photons, Aiming::Projected, Sequence::R2);
     let (caustics, _) = trace_batch(&scene, &emitter, 3, Shard::WHOLE, 0..photons);
     assert!(!caustics.is_empty());
     // The 20-byte record's direction quantisation: at most 0.8 degrees (photon-map's bound).
@@ -180,6 +186,133 @@ fn stored_directions_point_at_the_image_source() {
         assert!(
             record.incoming().y > 0.0,
             "incoming direction must leave the floor"
+        );
+    }
+}
+
+/// The cells of the floor compared one by one: 0.5 m squares over x in [-0.5, 2], z in [-2, 2],
+/// all inside the region lit through the mirror (so the closed form integrates smoothly).
+const CELLS_X: usize = 5;
+const CELLS_Z: usize = 8;
+
+fn cell_of(x: f64, z: f64) -> Option<usize> {
+    let (i, j) = (((x + 0.5) / 0.5).floor(), ((z + 2.0) / 0.5).floor());
+    ((0.0..CELLS_X as f64).contains(&i) && (0.0..CELLS_Z as f64).contains(&j))
+        .then(|| i as usize * CELLS_Z + j as usize)
+}
+
+fn cell_power(cell: usize) -> f64 {
+    let (x0, z0) = (
+        -0.5 + 0.5 * (cell / CELLS_Z) as f64,
+        -2.0 + 0.5 * (cell % CELLS_Z) as f64,
+    );
+    simpson(x0, x0 + 0.5, 40, |x| {
+        simpson(z0, z0 + 0.5, 40, |z| irradiance(x, z))
+    })
+}
+
+/// One run's floor power (green channel, per emitted photon): in total and per cell, each
+/// with its sum of squares over the photons.
+struct FloorPower {
+    total: (f64, f64),
+    cells: Vec<(f64, f64)>,
+    photons: f64,
+}
+
+fn floor_power(scene: &Scene, photons: u64, seed: u64, sequence: Sequence) -> FloorPower {
+    let emitter = Emitter::new(scene, photons, Aiming::Projected, sequence);
+    let (caustics, _) = trace_batch(scene, &emitter, seed, Shard::WHOLE, 0..photons);
+    let mut f = FloorPower {
+        total: (0.0, 0.0),
+        cells: vec![(0.0, 0.0); CELLS_X * CELLS_Z],
+        photons: photons as f64,
+    };
+    for c in &caustics {
+        let p = c.power.y as f64;
+        f.total.0 += p;
+        f.total.1 += p * p;
+        if let Some(i) = cell_of(c.position.x as f64, c.position.z as f64) {
+            f.cells[i].0 += p;
+            f.cells[i].1 += p * p;
+        }
+    }
+    f
+}
+
+/// Mean and standard error over independent replicates.
+fn over_replicates(values: &[f64]) -> (f64, f64) {
+    let m = values.len() as f64;
+    let mean = values.iter().sum::<f64>() / m;
+    let var = values.iter().map(|v| (v - mean).powi(2)).sum::<f64>() / (m - 1.0);
+    (mean, (var / m).sqrt())
+}
+
+/// Unbiased, cell by cell, and less spread: over 16 independent seeds, the low-discrepancy
+/// emission's floor power (in total and in each of 40 cells) agrees with the closed form within
+/// the replicates' own standard error, and with the random emission's within the two runs'
+/// combined Monte Carlo error; and its seed-to-seed spread of the total is several times
+/// smaller than the random emission's at the same photon count.
+#[test]
+fn low_discrepancy_emission_is_unbiased_and_spreads_less() {
+    let scene = mirror_scene();
+    let (seeds, photons) = (16u64, 25_000u64);
+    let runs = |sequence| -> Vec<FloorPower> {
+        (0..seeds)
+            .map(|s| floor_power(&scene, photons, 100 + s, sequence))
+            .collect()
+    };
+    let (r2, random) = (runs(Sequence::R2), runs(Sequence::Random));
+    let expected = analytic_floor_power();
+    let totals =
+        |rs: &[FloorPower]| -> Vec<f64> { rs.iter().map(|r| r.total.0 / r.photons).collect() };
+    let (m_r2, e_r2) = over_replicates(&totals(&r2));
+    let (m_rand, e_rand) = over_replicates(&totals(&random));
+    eprintln!(
+        "floor power over {seeds} seeds of {photons} photons: r2 {m_r2} +- {e_r2}, random {m_rand} +- {e_rand}, closed form {expected}"
+    );
+    for (what, m, e) in [("r2", m_r2, e_r2), ("random", m_rand, e_rand)] {
+        assert!(
+            (m - expected).abs() < 4.0 * e,
+            "{what}: {m} +- {e} W, closed form {expected} W"
+        );
+    }
+    // Measured: about 1/9 of the random emission's spread.
+    assert!(e_r2 < e_rand / 4.0, "spread {e_r2} vs random {e_rand}");
+
+    // Cell by cell: the pooled runs against each other and against the closed form. The
+    // error of a pooled run is its photons' standard error (for r2 an overestimate).
+    let pooled = |rs: &[FloorPower], i: usize| {
+        let n: f64 = rs.iter().map(|r| r.photons).sum();
+        let (s, s2) = rs
+            .iter()
+            .fold((0.0, 0.0), |(a, b), r| (a + r.cells[i].0, b + r.cells[i].1));
+        let m = s / n;
+        (m, ((s2 / n - m * m) / n).sqrt())
+    };
+    for i in 0..CELLS_X * CELLS_Z {
+        let exact = cell_power(i);
+        let (a, ea) = pooled(&r2, i);
+        let (b, eb) = pooled(&random, i);
+        let combined = (ea * ea + eb * eb).sqrt();
+        assert!(
+            (a - b).abs() < 4.0 * combined,
+            "cell {i}: r2 {a} +- {ea}, random {b} +- {eb}"
+        );
+        for (what, m, e) in [("r2", a, ea), ("random", b, eb)] {
+            assert!(
+                (m - exact).abs() < 4.0 * e,
+                "cell {i}: {what} {m} +- {e}, closed form {exact}"
+            );
+        }
+        // The seeds' spread for the cell, for r2 (its real error), well inside the bound.
+        let (m, e) = over_replicates(
+            &r2.iter()
+                .map(|r| r.cells[i].0 / r.photons)
+                .collect::<Vec<_>>(),
+        );
+        assert!(
+            (m - exact).abs() < 4.5 * e.max(1e-3 * exact),
+            "cell {i}: r2 over seeds {m} +- {e}, closed form {exact}"
         );
     }
 }
