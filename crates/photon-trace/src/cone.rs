@@ -68,26 +68,28 @@ impl Cone {
         if from.cmpge(min - margin).all() && from.cmple(max + margin).all() {
             return None;
         }
-        let dirs: Vec<DVec3> = (0..8)
-            .map(|i| {
-                let c = DVec3::new(
-                    if i & 1 == 0 { min.x } else { max.x },
-                    if i & 2 == 0 { min.y } else { max.y },
-                    if i & 4 == 0 { min.z } else { max.z },
-                );
-                (c - from).normalize()
-            })
-            .collect();
+        let dirs: [DVec3; 8] = std::array::from_fn(|i| {
+            let c = DVec3::new(
+                if i & 1 == 0 { min.x } else { max.x },
+                if i & 2 == 0 { min.y } else { max.y },
+                if i & 4 == 0 { min.z } else { max.z },
+            );
+            (c - from).normalize()
+        });
         // Badoiu-Clarkson iteration towards the smallest enclosing cone's axis: step towards
         // the farthest corner with shrinking steps. Any axis gives a valid cone; this one is
         // near the narrowest.
         let mut axis = dirs.iter().sum::<DVec3>().normalize_or(dirs[0]);
         for it in 1..=300 {
-            let far = dirs
-                .iter()
-                .min_by(|a, b| a.dot(axis).total_cmp(&b.dot(axis)))
-                .copied()
-                .unwrap_or(axis);
+            // The first corner of least dot product (each dot product computed once).
+            let mut far = dirs[0];
+            let mut least = far.dot(axis);
+            for d in &dirs[1..] {
+                let v = d.dot(axis);
+                if v.total_cmp(&least).is_lt() {
+                    (far, least) = (*d, v);
+                }
+            }
             axis = (axis + (far - axis) / (it as f64 + 1.0)).normalize_or(axis);
         }
         let cos_max = dirs.iter().map(|d| d.dot(axis)).fold(1.0f64, f64::min);
