@@ -11,6 +11,8 @@
 //! Peak extra memory: n bits for the bitset (n/8 bytes, 0.6 % of the 20-byte records), the
 //! recursion's O(log n) stack, and rayon's threads. Time O(n log n).
 
+use rayon::prelude::*;
+
 use crate::photon::{AXIS_LEAF, Photon};
 
 /// Nodes in the left subtree of a left-balanced (complete) binary tree of `m` nodes.
@@ -43,15 +45,38 @@ pub fn heap_to_inorder(i: usize, n: usize) -> usize {
 /// Segments smaller than this are balanced on the current thread.
 const PARALLEL_MIN: usize = 1 << 15;
 
-fn axis_of_largest_extent(ps: &[Photon]) -> usize {
-    let mut lo = [f32::INFINITY; 3];
-    let mut hi = [f32::NEG_INFINITY; 3];
+/// Above this many photons, a segment's extent is computed in parallel parts.
+const PARALLEL_EXTENT: usize = 1 << 18;
+
+/// The smallest and largest coordinates of the photons, per axis (the fourth lane a copy of
+/// z). Compared with `<`, which compiles to packed min and max: positions are finite, so no
+/// NaN handling is needed, and min and max are exact, so any split into parts gives the same.
+fn extent(ps: &[Photon]) -> ([f32; 4], [f32; 4]) {
+    if ps.len() >= PARALLEL_EXTENT {
+        return ps.par_chunks(PARALLEL_EXTENT / 4).map(extent).reduce(
+            || ([f32::INFINITY; 4], [f32::NEG_INFINITY; 4]),
+            |(alo, ahi), (blo, bhi)| {
+                (
+                    std::array::from_fn(|k| if blo[k] < alo[k] { blo[k] } else { alo[k] }),
+                    std::array::from_fn(|k| if bhi[k] > ahi[k] { bhi[k] } else { ahi[k] }),
+                )
+            },
+        );
+    }
+    let mut lo = [f32::INFINITY; 4];
+    let mut hi = [f32::NEG_INFINITY; 4];
     for p in ps {
-        for k in 0..3 {
-            lo[k] = lo[k].min(p.position[k]);
-            hi[k] = hi[k].max(p.position[k]);
+        let v = [p.position[0], p.position[1], p.position[2], p.position[2]];
+        for k in 0..4 {
+            lo[k] = if v[k] < lo[k] { v[k] } else { lo[k] };
+            hi[k] = if v[k] > hi[k] { v[k] } else { hi[k] };
         }
     }
+    (lo, hi)
+}
+
+fn axis_of_largest_extent(ps: &[Photon]) -> usize {
+    let (lo, hi) = extent(ps);
     let ext = [hi[0] - lo[0], hi[1] - lo[1], hi[2] - lo[2]];
     if ext[0] >= ext[1] && ext[0] >= ext[2] {
         0
@@ -88,35 +113,174 @@ fn inorder_balance(ps: &mut [Photon]) {
     }
 }
 
-/// Step 2: permutes the in-order layout into heap order in place.
-fn inorder_to_heap(ps: &mut [Photon]) {
+/// Step 2: permutes the in-order layout into heap order in place: heap slot `j` receives the
+/// photon at in-order index `heap_to_inorder(j + 1)`, following the permutation's cycles.
+///
+/// The cycles depend only on n, so they are found from the indices alone ([`Cycles::of`], run
+/// beside step 1), with two bits a slot. Most slots lie on a few very long cycles, which are
+/// cut into runs of at most [`RUN`] slots, each run moved by one task with the photon its last
+/// slot receives saved beforehand (the next run overwrites it); the short cycles are moved
+/// whole, each by the task that owns its smallest slot. Every slot is read and written by one
+/// task only, so the tasks run in parallel and the result is the serial one's, byte for byte.
+/// Each task prefetches the photons a few slots ahead on its path (the path is known from
+/// the indices), which hides most of the memory latency of the scattered reads.
+fn inorder_to_heap(ps: &mut [Photon], cycles: Cycles) {
     let n = ps.len();
-    let mut moved = vec![0u64; n.div_ceil(64)];
-    let mut is_moved = |j: usize, set: bool| {
-        let (w, b) = (j / 64, 1u64 << (j % 64));
-        let was = moved[w] & b != 0;
-        if set {
-            moved[w] |= b;
+    debug_assert_eq!(cycles.n, n);
+    // The photon each run's last slot receives: the one at the next run's first slot.
+    let saved: Vec<Photon> = cycles.runs.iter().map(|r| ps[r.next]).collect();
+    let base = SharedPhotons(ps.as_mut_ptr());
+    let base = &base;
+    rayon::join(
+        || {
+            cycles.runs.par_iter().zip(&saved).for_each(|(r, &last)| {
+                // SAFETY: runs partition the slots of the long cycles, so this task alone
+                // reads and writes its run's slots (its last source is the saved copy).
+                unsafe { move_path(base.0, n, r.first, r.len, last) };
+            });
+        },
+        || {
+            let words = &cycles.leaders;
+            words
+                .par_iter()
+                .enumerate()
+                .with_min_len(256)
+                .for_each(|(w, &bits)| {
+                    let mut bits = bits;
+                    while bits != 0 {
+                        let start = w * 64 + bits.trailing_zeros() as usize;
+                        bits &= bits - 1;
+                        // SAFETY: a short cycle's slots are touched only by the task owning its
+                        // smallest slot (its leader), and by no run.
+                        unsafe {
+                            let first = *base.0.add(start);
+                            let len = cycle_len(start, n);
+                            move_path(base.0, n, start, len, first);
+                        }
+                    }
+                });
+        },
+    );
+}
+
+/// The base of the photon array, shared by the tasks of [`inorder_to_heap`], which touch
+/// disjoint slots.
+struct SharedPhotons(*mut Photon);
+// SAFETY: see `inorder_to_heap`: every slot is accessed by one task only.
+unsafe impl Sync for SharedPhotons {}
+
+/// The source (in-order index) of heap slot `j` (0-based).
+#[inline(always)]
+fn source(j: usize, n: usize) -> usize {
+    heap_to_inorder(j + 1, n)
+}
+
+/// Length of the cycle through `start`.
+fn cycle_len(start: usize, n: usize) -> usize {
+    let (mut j, mut len) = (source(start, n), 1);
+    while j != start {
+        j = source(j, n);
+        len += 1;
+    }
+    len
+}
+
+/// Moves `len` photons along the path from slot `first`: slot j receives the photon at
+/// `source(j)`, the path's last slot receives `last`.
+///
+/// # Safety
+/// `base` points to `n` photons, and no other thread touches the path's slots meanwhile.
+unsafe fn move_path(base: *mut Photon, n: usize, first: usize, len: usize, last: Photon) {
+    const AHEAD: usize = 8;
+    let mut ahead = first;
+    for _ in 0..AHEAD.min(len) {
+        ahead = source(ahead, n);
+        prefetch(base.wrapping_add(ahead));
+    }
+    let mut j = first;
+    for t in 0..len {
+        let src = source(j, n);
+        if t + AHEAD < len {
+            ahead = source(ahead, n);
+            prefetch(base.wrapping_add(ahead));
         }
-        was
-    };
-    for start in 0..n {
-        if is_moved(start, false) {
-            continue;
-        }
-        // Heap slot j receives the photon at in-order index heap_to_inorder(j + 1).
-        let saved = ps[start];
-        let mut j = start;
-        loop {
-            is_moved(j, true);
-            let src = heap_to_inorder(j + 1, n);
-            if src == start {
-                ps[j] = saved;
-                break;
+        // SAFETY: j and src are slots of the path (src < n), owned by the caller.
+        unsafe { *base.add(j) = if t + 1 == len { last } else { *base.add(src) } };
+        j = src;
+    }
+}
+
+/// Asks the cache for the line holding `p` (a hint: never faults, whatever the address).
+#[inline(always)]
+fn prefetch<T>(p: *const T) {
+    #[cfg(target_arch = "x86_64")]
+    // SAFETY: a prefetch is only a hint; it reads nothing and cannot fault, even for an
+    // address outside any allocation (SSE is part of the x86_64 baseline).
+    unsafe {
+        core::arch::x86_64::_mm_prefetch(p as *const i8, core::arch::x86_64::_MM_HINT_T0)
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    let _ = p;
+}
+
+/// Cycles longer than this are cut into runs of this many slots.
+const RUN: usize = 1 << 12;
+
+/// A stretch of a long cycle: `len` slots from `first` along the permutation; its last slot
+/// receives the photon now at `next` (the next run's first slot).
+struct Run {
+    first: usize,
+    len: usize,
+    next: usize,
+}
+
+/// The cycles of the in-order to heap permutation of `n` slots.
+struct Cycles {
+    n: usize,
+    /// One bit a slot: the smallest slot of a short cycle.
+    leaders: Vec<u64>,
+    /// The long cycles, cut into runs.
+    runs: Vec<Run>,
+}
+
+impl Cycles {
+    /// Walks every cycle once (indices only, one bit a slot to mark those seen).
+    fn of(n: usize) -> Cycles {
+        let words = n.div_ceil(64);
+        let mut seen = vec![0u64; words];
+        let mut leaders = vec![0u64; words];
+        let mut runs = Vec::new();
+        let mut cuts = Vec::new();
+        for start in 0..n {
+            if seen[start / 64] >> (start % 64) & 1 == 1 {
+                continue;
             }
-            ps[j] = ps[src];
-            j = src;
+            cuts.clear();
+            let (mut j, mut len) = (start, 0usize);
+            loop {
+                seen[j / 64] |= 1 << (j % 64);
+                if len % RUN == 0 {
+                    cuts.push(j);
+                }
+                len += 1;
+                j = source(j, n);
+                if j == start {
+                    break;
+                }
+            }
+            if len <= RUN {
+                leaders[start / 64] |= 1 << (start % 64);
+            } else {
+                for (i, &first) in cuts.iter().enumerate() {
+                    runs.push(Run {
+                        first,
+                        len: RUN.min(len - i * RUN),
+                        next: cuts[(i + 1) % cuts.len()],
+                    });
+                }
+            }
         }
+        Cycles { n, leaders, runs }
     }
 }
 
@@ -124,8 +288,9 @@ fn inorder_to_heap(ps: &mut [Photon]) {
 /// (1-based) is `photons[i - 1]`, its children are nodes 2i and 2i+1 when <= n; each inner
 /// node's split axis is in its flags (kind bits are kept). Positions must be finite.
 pub fn balance(photons: &mut [Photon]) {
-    inorder_balance(photons);
-    inorder_to_heap(photons);
+    let n = photons.len();
+    let ((), cycles) = rayon::join(|| inorder_balance(photons), || Cycles::of(n));
+    inorder_to_heap(photons, cycles);
 }
 
 /// Checks that `photons` is a valid heap-ordered kd-tree: every node lies inside the box its
@@ -329,5 +494,188 @@ mod tests {
         // A corrupted tree is caught.
         ps.swap(0, 50_000);
         assert!(check_heap(&ps).is_err());
+    }
+
+    /// The balancing of the first release, serial, kept as the reference the parallel one
+    /// must reproduce byte for byte.
+    mod reference {
+        use super::*;
+
+        fn axis(ps: &[Photon]) -> usize {
+            let mut lo = [f32::INFINITY; 3];
+            let mut hi = [f32::NEG_INFINITY; 3];
+            for p in ps {
+                for k in 0..3 {
+                    lo[k] = lo[k].min(p.position[k]);
+                    hi[k] = hi[k].max(p.position[k]);
+                }
+            }
+            let ext = [hi[0] - lo[0], hi[1] - lo[1], hi[2] - lo[2]];
+            if ext[0] >= ext[1] && ext[0] >= ext[2] {
+                0
+            } else if ext[1] >= ext[2] {
+                1
+            } else {
+                2
+            }
+        }
+
+        fn inorder(ps: &mut [Photon]) {
+            let m = ps.len();
+            if m == 0 {
+                return;
+            }
+            if m == 1 {
+                ps[0].set_axis(AXIS_LEAF);
+                return;
+            }
+            let a = axis(ps);
+            let l = left_subtree_size(m);
+            ps.select_nth_unstable_by(l, |x, y| x.position[a].total_cmp(&y.position[a]));
+            ps[l].set_axis(a as u16);
+            let (left, rest) = ps.split_at_mut(l);
+            inorder(left);
+            inorder(&mut rest[1..]);
+        }
+
+        pub fn heap(ps: &mut [Photon]) {
+            inorder(ps);
+            let n = ps.len();
+            let mut moved = vec![false; n];
+            for start in 0..n {
+                if moved[start] {
+                    continue;
+                }
+                let saved = ps[start];
+                let mut j = start;
+                loop {
+                    moved[j] = true;
+                    let src = heap_to_inorder(j + 1, n);
+                    if src == start {
+                        ps[j] = saved;
+                        break;
+                    }
+                    ps[j] = ps[src];
+                    j = src;
+                }
+            }
+        }
+
+        pub fn bucketed(ps: &mut [Photon], bucket: usize) {
+            let m = ps.len();
+            if m <= bucket {
+                ps.iter_mut().for_each(|p| p.set_axis(AXIS_LEAF));
+                return;
+            }
+            let a = axis(ps);
+            let mid = m / 2;
+            ps.select_nth_unstable_by(mid, |x, y| x.position[a].total_cmp(&y.position[a]));
+            ps[mid].set_axis(a as u16);
+            let (left, rest) = ps.split_at_mut(mid);
+            bucketed(left, bucket);
+            bucketed(&mut rest[1..], bucket);
+        }
+    }
+
+    /// Caustic-like photons: most on a thin curve, some spread, some exactly repeated.
+    fn caustic_like(n: usize, seed: u64) -> Vec<Photon> {
+        let mut s = seed;
+        let mut rnd = move || {
+            s = s.wrapping_add(0x9e37_79b9_7f4a_7c15);
+            let mut z = s;
+            z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
+            z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
+            ((z ^ (z >> 31)) >> 40) as f32 / (1u64 << 24) as f32
+        };
+        (0..n)
+            .map(|i| {
+                let p = match i % 10 {
+                    0 | 1 => [rnd() * 4.0 - 2.0, 0.0, rnd() * 4.0 - 2.0],
+                    2 => [0.25, 0.0, -0.5],
+                    _ => {
+                        let t = rnd() * std::f32::consts::TAU;
+                        let r = 0.5 * (1.0 - t.cos());
+                        [r * t.cos() + 0.01 * rnd(), 0.01 * rnd(), r * t.sin()]
+                    }
+                };
+                Photon::new(Vec3::from_array(p), Vec3::ONE, Vec3::Y).with_kind(i as u16)
+            })
+            .collect()
+    }
+
+    fn pool(threads: usize) -> rayon::ThreadPool {
+        rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .unwrap()
+    }
+
+    /// The same bytes as the serial first release, on one thread and on two, for sizes that
+    /// cross every threshold (parallel recursion and extent, long cycles cut into runs, and
+    /// 2^k - 1 photons, whose permutation has a million short cycles at 2^24 - 1).
+    #[test]
+    fn parallel_balancing_gives_the_serial_bytes() {
+        for (n, seed) in [
+            (0, 1),
+            (1, 1),
+            (2, 1),
+            (RUN - 1, 2),
+            (RUN + 1, 3),
+            (3 * RUN + 17, 4),
+            (PARALLEL_MIN + 3, 5),
+            ((1 << 16) - 1, 6),
+            (PARALLEL_EXTENT + 1001, 7),
+            (600_000, 8),
+        ] {
+            let input = caustic_like(n, seed);
+            let mut want_heap = input.clone();
+            reference::heap(&mut want_heap);
+            let mut want_bucketed = input.clone();
+            reference::bucketed(&mut want_bucketed, 32);
+            for threads in [1, 2] {
+                let mut heap = input.clone();
+                pool(threads).install(|| balance(&mut heap));
+                assert!(heap == want_heap, "heap, {n} photons, {threads} threads");
+                let mut b = input.clone();
+                pool(threads).install(|| balance_bucketed(&mut b, 32));
+                assert!(
+                    b == want_bucketed,
+                    "bucketed, {n} photons, {threads} threads"
+                );
+            }
+        }
+    }
+
+    /// The cycles found from the indices cover every slot once: runs of at most RUN slots
+    /// chained around their cycles, and short cycles' leaders their smallest slots.
+    #[test]
+    fn cycles_partition_the_slots() {
+        for n in [1usize, 7, 100, RUN * 3 + 5, (1 << 15) - 1, 200_003] {
+            let c = Cycles::of(n);
+            let mut hits = vec![0u8; n];
+            for r in &c.runs {
+                assert!(r.len >= 1 && r.len <= RUN);
+                let mut j = r.first;
+                for _ in 0..r.len {
+                    hits[j] += 1;
+                    j = source(j, n);
+                }
+                assert_eq!(j, r.next, "a run must end where the next begins");
+            }
+            for start in 0..n {
+                if c.leaders[start / 64] >> (start % 64) & 1 == 1 {
+                    let mut j = start;
+                    loop {
+                        assert!(j >= start, "a leader is its cycle's smallest slot");
+                        hits[j] += 1;
+                        j = source(j, n);
+                        if j == start {
+                            break;
+                        }
+                    }
+                }
+            }
+            assert!(hits.iter().all(|&h| h == 1), "{n} slots");
+        }
     }
 }
