@@ -48,8 +48,8 @@ const PARALLEL_MIN: usize = 1 << 15;
 /// Above this many photons, a segment's extent is computed in parallel parts.
 const PARALLEL_EXTENT: usize = 1 << 18;
 
-/// The smallest and largest coordinates of the photons, per axis (the fourth lane a copy of
-/// z). Compared with `<`, which compiles to packed min and max: positions are finite, so no
+/// The smallest and largest coordinates of the photons, per axis (a fourth lane to ignore).
+/// Compared with `<`, which compiles to packed min and max: positions are finite, so no
 /// NaN handling is needed, and min and max are exact, so any split into parts gives the same.
 fn extent(ps: &[Photon]) -> ([f32; 4], [f32; 4]) {
     if ps.len() >= PARALLEL_EXTENT {
@@ -63,16 +63,34 @@ fn extent(ps: &[Photon]) -> ([f32; 4], [f32; 4]) {
             },
         );
     }
-    let mut lo = [f32::INFINITY; 4];
-    let mut hi = [f32::NEG_INFINITY; 4];
-    for p in ps {
-        let v = [p.position[0], p.position[1], p.position[2], p.position[2]];
+    // Four independent accumulators, so the loop is not one chain of dependent min/max.
+    let mut lo = [[f32::INFINITY; 4]; 4];
+    let mut hi = [[f32::NEG_INFINITY; 4]; 4];
+    let mut add = |a: usize, p: &Photon| {
+        // The record's first 16 bytes in one load: the position and, in the fourth lane, the
+        // power's bits (ignored; a NaN there fails both comparisons and changes nothing).
+        let v: [f32; 4] = bytemuck::pod_read_unaligned(&bytemuck::bytes_of(p)[..16]);
         for k in 0..4 {
-            lo[k] = if v[k] < lo[k] { v[k] } else { lo[k] };
-            hi[k] = if v[k] > hi[k] { v[k] } else { hi[k] };
+            lo[a][k] = if v[k] < lo[a][k] { v[k] } else { lo[a][k] };
+            hi[a][k] = if v[k] > hi[a][k] { v[k] } else { hi[a][k] };
+        }
+    };
+    let mut quads = ps.chunks_exact(4);
+    for q in &mut quads {
+        for (a, p) in q.iter().enumerate() {
+            add(a, p);
         }
     }
-    (lo, hi)
+    for p in quads.remainder() {
+        add(0, p);
+    }
+    let merged = |v: [[f32; 4]; 4], pick: fn(f32, f32) -> f32| -> [f32; 4] {
+        std::array::from_fn(|k| pick(pick(v[0][k], v[1][k]), pick(v[2][k], v[3][k])))
+    };
+    (
+        merged(lo, |a, b| if b < a { b } else { a }),
+        merged(hi, |a, b| if b > a { b } else { a }),
+    )
 }
 
 fn axis_of_largest_extent(ps: &[Photon]) -> usize {
@@ -191,23 +209,30 @@ fn cycle_len(start: usize, n: usize) -> usize {
 /// # Safety
 /// `base` points to `n` photons, and no other thread touches the path's slots meanwhile.
 unsafe fn move_path(base: *mut Photon, n: usize, first: usize, len: usize, last: Photon) {
-    const AHEAD: usize = 8;
+    const AHEAD: usize = 16;
     let mut ahead = first;
     for _ in 0..AHEAD.min(len) {
         ahead = source(ahead, n);
-        prefetch(base.wrapping_add(ahead));
+        prefetch_photon(base.wrapping_add(ahead));
     }
     let mut j = first;
     for t in 0..len {
         let src = source(j, n);
         if t + AHEAD < len {
             ahead = source(ahead, n);
-            prefetch(base.wrapping_add(ahead));
+            prefetch_photon(base.wrapping_add(ahead));
         }
         // SAFETY: j and src are slots of the path (src < n), owned by the caller.
         unsafe { *base.add(j) = if t + 1 == len { last } else { *base.add(src) } };
         j = src;
     }
+}
+
+/// Asks the cache for the lines holding the photon at `p` (a record may straddle two).
+#[inline(always)]
+fn prefetch_photon(p: *const Photon) {
+    prefetch(p as *const u8);
+    prefetch((p as *const u8).wrapping_add(std::mem::size_of::<Photon>() - 1));
 }
 
 /// Asks the cache for the line holding `p` (a hint: never faults, whatever the address).
