@@ -83,7 +83,14 @@ fn write_atomically(
 
 fn read_input(name: &str, r: impl Read, photons: &mut Vec<Photon>) -> Result<photon_map::Header> {
     let mut reader = StreamReader::new(BufReader::with_capacity(1 << 20, r), name)?;
-    while reader.read_chunk(photons)? > 0 {}
+    let mut capacity = photons.capacity();
+    while reader.read_chunk(photons)? > 0 {
+        // Grown (a pipe, whose size is unknown): the new part on huge pages too.
+        if photons.capacity() != capacity {
+            capacity = photons.capacity();
+            photon_map::advise_huge_pages(photons);
+        }
+    }
     Ok(reader.header().clone())
 }
 
@@ -130,6 +137,7 @@ fn run(args: Args) -> Result<()> {
     photons
         .try_reserve_exact(size_hint as usize)
         .context("not enough memory for the photons")?;
+    photon_map::advise_huge_pages(&mut photons);
     let mut headers = Vec::new();
     for p in &names {
         let (name, header) = if p.as_os_str() == "-" {

@@ -1,6 +1,7 @@
 //! Balancing time on one and on two threads, both layouts, on the synthetic caustic-like
 //! photons of `examples/make_stream.rs` (80 % along a cardioid on the floor, 20 % uniform), and
-//! a check that both thread counts give the same bytes.
+//! a check that both thread counts give the same bytes. The array is allocated as
+//! photon-balance allocates it (`advise_huge_pages`).
 //!
 //! `cargo bench -p photon-map --bench balance` (`BALANCE_N=2e7` photons, `ROUNDS=3`, best kept;
 //! the machine is shared, so read the ratios).
@@ -79,7 +80,10 @@ fn main() {
                     .num_threads(threads)
                     .build()
                     .expect("thread pool");
-                let mut ps = input.clone();
+                // As photon-balance allocates it: on huge pages where the kernel allows.
+                let mut ps = Vec::with_capacity(n);
+                photon_map::advise_huge_pages(&mut ps);
+                ps.extend_from_slice(&input);
                 let (start, c0) = (Instant::now(), cpu_seconds());
                 pool.install(|| match layout {
                     "heap" => balance(&mut ps),

@@ -1,14 +1,21 @@
-//! Balancing: the paper's left-balanced kd-tree, in place, in heap order.
+//! Balancing: the paper's left-balanced kd-tree, in place, in heap order (and the same
+//! median splits in the bucketed in-order layout).
 //!
 //! Two passes over the photon array, no second copy of it:
 //! 1. Recursively, on each segment, pick the axis of largest extent of the segment's box and
 //!    select (not sort) the element at the left subtree's size as median: the segment ends up
 //!    as the left-balanced tree's in-order layout. The halves are independent, so large ones
-//!    are split across threads with `rayon::join`.
+//!    are split across threads with `rayon::join`, and a large segment's extent is computed
+//!    in parallel parts.
 //! 2. Permute the in-order layout to heap order (node i at index i-1, children 2i, 2i+1) by
-//!    following the permutation's cycles, with one bit per photon to mark moved ones.
+//!    following the permutation's cycles, in parallel (see [`inorder_to_heap`]).
 //!
-//! Peak extra memory: n bits for the bitset (n/8 bytes, 0.6 % of the 20-byte records), the
+//! Every step computes exactly what the serial algorithm does (min and max are exact, each
+//! segment's selection runs on one thread, the permutation is fixed), so the bytes are the
+//! same with any number of threads.
+//!
+//! Peak extra memory: two bits a photon for the permutation's cycles (n/4 bytes, 1.25 % of
+//! the 20-byte records) and a few hundred bytes per 4096 photons of its long cycles, the
 //! recursion's O(log n) stack, and rayon's threads. Time O(n log n).
 
 use rayon::prelude::*;

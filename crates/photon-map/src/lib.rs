@@ -31,6 +31,7 @@ mod balance;
 mod direction;
 mod error;
 mod format;
+mod huge_pages;
 mod identity;
 mod map;
 mod merge;
@@ -46,6 +47,7 @@ pub use format::{
     DEFAULT_BUCKET, FORMAT_VERSION, Header, Layout, MAGIC, MAX_CHUNK_RECORDS, StreamInfo,
     StreamReader, StreamWriter, Trailer, read_stream, write_map,
 };
+pub use huge_pages::advise_huge_pages;
 pub use identity::scene_hash;
 pub use map::PhotonMap;
 pub use merge::merge_headers;

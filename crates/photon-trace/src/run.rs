@@ -148,6 +148,7 @@ pub fn run<W: Write>(
         scene: scene_name.to_string(),
         seed: opts.seed,
         shard: opts.shard.to_string(),
+        sequence: opts.sequence.to_string(),
         photons_total: opts.photons,
         photons_emitted: counts.emitted,
         photons_stored: counts.stored,

@@ -51,6 +51,8 @@ pub struct RunStats {
     pub scene: String,
     pub seed: u64,
     pub shard: String,
+    /// Where the emission's numbers came from (`r2` or `random`).
+    pub sequence: String,
     /// Photons of the whole run (all shards together).
     pub photons_total: u64,
     pub photons_emitted: u64,

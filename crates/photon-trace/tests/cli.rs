@@ -144,6 +144,7 @@ fn output_file_and_stats() {
     let (header, photons) = read_stream(&bytes[..], "ring").unwrap();
     let json: serde_json::Value = serde_json::from_slice(&std::fs::read(&stats).unwrap()).unwrap();
     assert_eq!(json["photons_emitted"], 20000);
+    assert_eq!(json["sequence"], "r2");
     assert_eq!(json["photons_stored"], photons.len() as u64);
     assert_eq!(header.photons_stored, photons.len() as u64);
     assert!(json["seconds"].as_f64().unwrap() > 0.0);
