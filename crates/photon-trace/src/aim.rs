@@ -373,4 +373,128 @@ mod tests {
         let (_, w) = aim.sample(&mut PhotonRng::new(0, 0)).unwrap();
         assert_eq!(w, 4.0 * PI);
     }
+
+    /// Draws from an aim: its random numbers, a uniform random point of the unit square, or
+    /// the R2 sequence's points.
+    #[derive(Clone, Copy, Debug)]
+    enum Sampler {
+        Random,
+        Square,
+        R2,
+    }
+
+    fn draw(aim: &Aim, sampler: Sampler, k: u64) -> (Vec3, f64) {
+        match sampler {
+            Sampler::Random => aim.sample(&mut PhotonRng::new(51, k)),
+            Sampler::Square => {
+                let mut r = PhotonRng::new(52, k);
+                aim.sample_at(r.next_f64(), r.next_f64())
+            }
+            Sampler::R2 => {
+                let [u, v] = crate::sequence::r2(53, 0, k);
+                aim.sample_at(u, v)
+            }
+        }
+        .unwrap()
+    }
+
+    /// Thirty overlapping cones (enough for the cone grid), alone and with a projection map
+    /// that misses part of them: every sampler's weights integrate the union, the mapped part
+    /// and a half-space exactly once (against a brute-force count over uniform directions;
+    /// the photons' own standard error, an overestimate for R2, bounds the difference).
+    #[test]
+    fn every_sampler_integrates_the_union_once_through_the_grid() {
+        let mut r = PhotonRng::new(50, 0);
+        let spheres: Vec<Bounds> = (0..30)
+            .map(|_| {
+                let c = Vec3::new(2.0, 2.0 * r.next_f32() - 1.0, 2.0 * r.next_f32() - 1.0);
+                Bounds::sphere(c, 0.2 + 0.3 * r.next_f32())
+            })
+            .collect();
+        let cones_only = Aim::towards(Vec3::ZERO, &spheres);
+        assert!(cones_only.grid.is_some());
+        let part = |d: Vec3| d.y > 0.0 && d.x > 0.85;
+        let mut mapped = cones_only.clone();
+        assert!(mapped.with_map(ProjectionMap::build(128, 256, part)));
+        let half = |d: Vec3| d.z > 0.1;
+        let regions: [(&str, &dyn Fn(Vec3) -> bool); 3] = [
+            ("union", &|d| cones_only.contains(d)),
+            ("mapped part", &|d| cones_only.contains(d) && part(d)),
+            ("half-space", &|d| cones_only.contains(d) && half(d)),
+        ];
+        // Brute force: the fractions of 2,000,000 uniform directions in each region.
+        let m = 2_000_000u64;
+        let mut hits = [0u64; 3];
+        for k in 0..m {
+            let mut r = PhotonRng::new(54, k);
+            let w = Cone::sphere().sample(r.next_f64(), r.next_f32());
+            if cones_only.contains(w) {
+                for (h, (_, f)) in hits.iter_mut().zip(&regions) {
+                    *h += f(w) as u64;
+                }
+            }
+        }
+        let exact: Vec<(f64, f64)> = hits
+            .iter()
+            .map(|&h| {
+                let p = h as f64 / m as f64;
+                (4.0 * PI * p, 4.0 * PI * (p * (1.0 - p) / m as f64).sqrt())
+            })
+            .collect();
+        let n = 200_000u64;
+        for aim in [&cones_only, &mapped] {
+            for sampler in [Sampler::Random, Sampler::Square, Sampler::R2] {
+                let mut sums = [(0.0, 0.0); 3];
+                for k in 0..n {
+                    let (w, wgt) = draw(aim, sampler, k);
+                    // Inside a cone (to rounding) unless drawn from the map, whose grown cells
+                    // may reach past the cones (harmless: no object there).
+                    let near = |c: &Cone| w.as_dvec3().dot(c.axis()) >= c.cos_max() - 1e-6;
+                    assert!(
+                        aim.map.is_some() || aim.cones.iter().any(near),
+                        "{sampler:?}: {w} outside the cones"
+                    );
+                    for (i, (_, f)) in regions.iter().enumerate() {
+                        if f(w) {
+                            sums[i].0 += wgt;
+                            sums[i].1 += wgt * wgt;
+                        }
+                    }
+                }
+                for (i, (what, _)) in regions.iter().enumerate() {
+                    let est = sums[i].0 / n as f64;
+                    let err = ((sums[i].1 / n as f64 - est * est) / n as f64).sqrt();
+                    let (b, be) = exact[i];
+                    let bound = 4.0 * (err * err + be * be).sqrt();
+                    assert!(
+                        (est - b).abs() < bound,
+                        "{sampler:?}, map {}: {what} {est} +- {err} vs brute force {b} +- {be}",
+                        aim.map.is_some()
+                    );
+                }
+            }
+        }
+    }
+
+    /// The grid counts exactly what testing every cone counts.
+    #[test]
+    fn the_grid_counts_what_every_cone_counts() {
+        let mut r = PhotonRng::new(60, 0);
+        // 500 spheres around the light at distances 1 to 7, some overlapping.
+        let spheres: Vec<Bounds> = (0..500)
+            .map(|_| {
+                let d = Cone::sphere().sample(r.next_f64(), r.next_f32());
+                let c = d * (1.0 + 6.0 * r.next_f32());
+                Bounds::sphere(c, 0.05 + 0.4 * r.next_f32())
+            })
+            .collect();
+        let aim = Aim::towards(Vec3::ZERO, &spheres);
+        assert!(aim.grid.is_some());
+        for k in 0..50_000 {
+            let (w, _) = draw(&aim, Sampler::R2, k);
+            let wd = w.as_dvec3();
+            let all = aim.cones.iter().filter(|c| c.contains(wd)).count();
+            assert_eq!(aim.holding(wd, usize::MAX), all);
+        }
+    }
 }
