@@ -5,7 +5,9 @@
 //! - [`balance()`]: the paper's left-balanced kd-tree, built in place in heap order;
 //!   [`balance_bucketed`]: the same median splits in in-order layout with leaf buckets (the
 //!   faster default of `photon-balance`, still 20 bytes per photon and no pointers);
-//!   [`build_unbalanced`]: the arrival-order tree of the paper's comparison.
+//!   [`build_unbalanced`]: the arrival-order tree of the paper's comparison. Both balanced
+//!   layouts use every core of rayon's pool and give the serial algorithm's bytes;
+//!   [`advise_huge_pages`] on the array before filling it speeds up the heap permutation.
 //! - [`PhotonMap`]: a map file opened memory-mapped and zero-copy (or built in memory),
 //!   searched by [`PhotonMap::locate`] for the N nearest photons into a caller-owned
 //!   [`NearestPhotons`], whatever its [`Layout`].
