@@ -202,39 +202,64 @@ fn scaled_mirror(dir: &Path, s: f64) -> PathBuf {
 
 #[test]
 fn scaling_the_scene_by_1e3_or_1e_minus_3_gives_the_same_image() {
+    // The same photons at every scale (to rounding), so the same image: the layers' means
+    // within 1e-3, and pixel by pixel all but a few on a shadow or kernel edge within 1e-3.
+    // "A few": with the paper's disc, under 1% of the pixels (3 to 6 of 3072 measured); with
+    // the default kernel, whose choice between footprint and disc tips when one photon crosses
+    // a footprint's edge, under 2% (27 to 32 measured), the whole image's difference still
+    // under 2e-3 of its mean (4.7e-4 measured).
     let dir = tempfile::tempdir().unwrap();
     let mut images = Vec::new();
     for s in [1.0, 1e-3, 1e3] {
         let scene = scaled_mirror(dir.path(), s);
         let map = scene.with_extension("pm");
         trace_and_balance(&scene, 100_000, &map);
-        let exr = scene.with_extension("exr");
-        let out = render(&scene, &map, &exr, &[]);
-        assert!(out.status.success(), "scale {s}: {}", stderr(&out));
-        images.push(caustic_render::output::read_exr(&exr).unwrap());
+        let mut layers = Vec::new();
+        for estimate in ["knn", "auto"] {
+            let exr = scene.with_extension(format!("{estimate}.exr"));
+            let out = render(&scene, &map, &exr, &["--estimate", estimate]);
+            assert!(out.status.success(), "scale {s}: {}", stderr(&out));
+            layers.push(caustic_render::output::read_exr(&exr).unwrap());
+        }
+        images.push(layers);
     }
     let mean = |v: &[glam::Vec3]| v.iter().map(|c| c.x as f64).sum::<f64>() / v.len() as f64;
-    let reference = &images[0];
-    for (image, s) in images[1..].iter().zip([1e-3, 1e3]) {
-        for (name, a, b) in [
-            ("direct", &reference.direct, &image.direct),
-            ("caustic", &reference.caustic, &image.caustic),
-        ] {
-            let (ma, mb) = (mean(a), mean(b));
-            assert!(ma > 0.0, "{name} layer empty");
-            let rel = (ma - mb).abs() / ma;
-            assert!(rel < 1e-3, "scale {s}: {name} mean {mb} vs {ma} ({rel:e})");
-            // Pixel by pixel: all but the few pixels on a shadow or caustic edge agree closely.
-            let off = a
-                .iter()
-                .zip(b.iter())
-                .filter(|(p, q)| (p.x - q.x).abs() > 1e-3 * (p.x.abs() + 1e-3 * ma as f32))
-                .count();
-            assert!(
-                off * 100 <= a.len(),
-                "scale {s}: {name}: {off} of {} pixels differ",
-                a.len()
-            );
+    for (k, (estimate, share)) in [("knn", 0.01), ("auto", 0.02)].into_iter().enumerate() {
+        let reference = &images[0][k];
+        for (image, s) in images[1..].iter().map(|l| &l[k]).zip([1e-3, 1e3]) {
+            for (name, a, b) in [
+                ("direct", &reference.direct, &image.direct),
+                ("caustic", &reference.caustic, &image.caustic),
+            ] {
+                let (ma, mb) = (mean(a), mean(b));
+                assert!(ma > 0.0, "{name} layer empty");
+                let rel = (ma - mb).abs() / ma;
+                assert!(
+                    rel < 1e-3,
+                    "{estimate}, scale {s}: {name} mean {mb} vs {ma} ({rel:e})"
+                );
+                let off = a
+                    .iter()
+                    .zip(b.iter())
+                    .filter(|(p, q)| (p.x - q.x).abs() > 1e-3 * (p.x.abs() + 1e-3 * ma as f32))
+                    .count();
+                assert!(
+                    off as f64 <= share * a.len() as f64,
+                    "{estimate}, scale {s}: {name}: {off} of {} pixels differ",
+                    a.len()
+                );
+                let rms = (a
+                    .iter()
+                    .zip(b.iter())
+                    .map(|(p, q)| ((p.x - q.x) as f64).powi(2))
+                    .sum::<f64>()
+                    / a.len() as f64)
+                    .sqrt();
+                assert!(
+                    rms < 2e-3 * ma,
+                    "{estimate}, scale {s}: {name}: rms {rms} vs mean {ma}"
+                );
+            }
         }
     }
 }

@@ -12,7 +12,7 @@ use caustic_render::view::{ViewSettings, render_view};
 use caustic_render::whitted::{CausticMap, Terms, ThreadState, TraceSettings, Whitted};
 use glam::{DVec3, Mat3, Quat, Vec3};
 use photon_map::{Photon, PhotonMap};
-use photon_trace::{Aiming, Options, Shard, TraceStats};
+use photon_trace::{Aiming, Options, Sequence, Shard, TraceStats};
 use scene::{Camera, Light, LightKind, Material, Ray, Scene, TriangleDesc};
 use scene_gen::{MaterialSpec, SceneSpec};
 
@@ -142,6 +142,7 @@ pub fn trace(scene: &Scene, photons: u64, seed: u64) -> Traced {
         seed,
         shard: Shard::WHOLE,
         aiming: Aiming::Projected,
+        sequence: Sequence::R2,
     };
     let (bytes, stats) =
         photon_trace::run(scene, "stiff", 0, &opts, Vec::new(), &mut |_| {}).expect("tracing");

@@ -70,6 +70,8 @@ pub fn build_map(inputs: &[Input], layout: TreeLayout, bucket: u32) -> Result<Ma
             format!("not enough memory for {size_hint} photons"),
         )
     })?;
+    // The heap permutation's scattered reads are bound by TLB misses on 4 KiB pages.
+    crate::advise_huge_pages(&mut photons);
     let mut headers = Vec::with_capacity(inputs.len());
     for input in inputs {
         let name = input.name();
@@ -127,7 +129,14 @@ pub fn build_map(inputs: &[Input], layout: TreeLayout, bucket: u32) -> Result<Ma
 
 fn read_into(name: &str, r: impl Read, photons: &mut Vec<Photon>) -> Result<Header, MapError> {
     let mut reader = StreamReader::new(BufReader::with_capacity(1 << 20, r), name)?;
-    while reader.read_chunk(photons)? > 0 {}
+    let mut capacity = photons.capacity();
+    while reader.read_chunk(photons)? > 0 {
+        // Grown (a pipe, whose size is unknown): the new part on huge pages too.
+        if photons.capacity() != capacity {
+            capacity = photons.capacity();
+            crate::advise_huge_pages(photons);
+        }
+    }
     Ok(reader.header().clone())
 }
 

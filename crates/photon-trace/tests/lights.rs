@@ -4,7 +4,7 @@
 
 use glam::{DVec3, Vec3};
 use photon_trace::rng::PhotonRng;
-use photon_trace::{Aiming, Emitter, Options, Shard, run};
+use photon_trace::{Aiming, Emitter, Options, Sequence, Shard, run};
 use scene::{Light, LightKind, Material, Scene, TriangleDesc};
 
 /// A glass triangle at the origin, a floor, and point lights of the given intensities.
@@ -69,7 +69,7 @@ fn a_weak_light_whose_share_rounds_to_zero_still_emits_its_power() {
     // same weight) fell short by its 1e-3.
     let scene = scene_with(&[1.0, 1e-3]);
     let total = 100;
-    let emitter = Emitter::new(&scene, total, Aiming::Cones);
+    let emitter = Emitter::new(&scene, total, Aiming::Cones, Sequence::R2);
     let counts: Vec<u64> = emitter
         .lights
         .iter()
@@ -78,7 +78,9 @@ fn a_weak_light_whose_share_rounds_to_zero_still_emits_its_power() {
     assert_eq!(counts, vec![99, 1]);
     let mut sum = DVec3::ZERO;
     for k in 0..total {
-        let e = emitter.emit(&scene, k, &mut PhotonRng::new(3, k)).unwrap();
+        let e = emitter
+            .emit(&scene, 3, k, &mut PhotonRng::new(3, k))
+            .unwrap();
         assert!(e.power.is_finite());
         sum += e.power.as_dvec3();
     }
@@ -102,6 +104,7 @@ fn the_statistics_say_how_many_photons_each_light_got() {
         seed: 1,
         shard: Shard::WHOLE,
         aiming: Aiming::Cones,
+        sequence: Sequence::R2,
     };
     let (_, stats) = run(&scene, "lights", 0, &opts(1000), Vec::new(), &mut |_| {}).unwrap();
     let per_light: Vec<u64> = stats.lights.iter().map(|l| l.photons).collect();

@@ -6,7 +6,7 @@ use std::collections::HashMap;
 use std::path::Path;
 
 use glam::{DVec3, Vec3};
-use photon_trace::{Aiming, Emitter, Shard, trace_batch};
+use photon_trace::{Aiming, Emitter, Sequence, Shard, trace_batch};
 use scene::{Material, Scene};
 use scene_gen::canonical::{COGNAC_VOLUME, cognac};
 use scene_gen::snifter::SNIFTER;
@@ -186,7 +186,7 @@ fn the_committed_scene_has_its_materials_sand_and_views() {
 fn the_caustic_is_amber_red_and_beside_the_glass() {
     let s = committed();
     let n = 200_000;
-    let emitter = Emitter::new(&s, n, Aiming::Projected);
+    let emitter = Emitter::new(&s, n, Aiming::Projected, Sequence::R2);
     let (photons, counts) = trace_batch(&s, &emitter, 7, Shard::WHOLE, 0..n);
     assert!(counts.stored > n / 4, "{counts:?}");
     let cell = 0.01f32;
