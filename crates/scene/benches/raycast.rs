@@ -20,9 +20,7 @@ use obvhs::{
 };
 use scene::{Material, Ray, Scene, TriangleDesc};
 
-#[path = "../tests/common/rng.rs"]
-mod rng;
-use rng::Rng;
+use test_kit::Rng;
 
 /// Incoherent rays: origins spread over the scene's box (lifted above the floor), directions
 /// uniform on the sphere.
@@ -32,7 +30,9 @@ fn rays(scene: &Scene, n: usize) -> Vec<Ray> {
     let mut rng = Rng(42);
     (0..n)
         .map(|_| {
-            let o = lo + (hi - lo) * Vec3::new(rng.next(), rng.next(), rng.next()) + Vec3::Y * 0.01;
+            let o = lo
+                + (hi - lo) * Vec3::new(rng.next_f32(), rng.next_f32(), rng.next_f32())
+                + Vec3::Y * 0.01;
             Ray::new(o, rng.dir())
         })
         .collect()

@@ -2,60 +2,28 @@
 //! unfolded path of a flat mirror, Snell's law through a slab, finite differences of traced
 //! rays, and finiteness at grazing angles and through total internal reflection.
 
-use glam::{Quat, Vec3};
+use glam::Vec3;
 use scene::specular::{self, Scattering};
 use scene::{
     Camera, Footprint, Hit, Material, MediumStack, Ray, RayDifferential, Scene, TriangleDesc,
 };
 
+/// A quad whose object is its material.
 fn quad(c: [Vec3; 4], n: Vec3, material: u32) -> [TriangleDesc; 2] {
-    let t = |a, b, d| TriangleDesc {
-        positions: [a, b, d],
-        normals: Some([n; 3]),
-        colors: None,
-        material,
-        object: material,
-    };
-    [t(c[0], c[1], c[2]), t(c[0], c[2], c[3])]
+    test_kit::scenes::quad(c, n, material, material)
 }
 
 fn floor(y: f32, half: f32, material: u32) -> [TriangleDesc; 2] {
-    quad(
-        [
-            Vec3::new(-half, y, -half),
-            Vec3::new(-half, y, half),
-            Vec3::new(half, y, half),
-            Vec3::new(half, y, -half),
-        ],
-        Vec3::Y,
-        material,
-    )
+    test_kit::scenes::floor(half, y, material)
 }
 
-/// A camera at `eye` looking at `target` (y up).
+/// A 640 x 480 camera at `eye` looking at `target` (y up).
 fn look_at(eye: Vec3, target: Vec3, yfov_deg: f32) -> Camera {
-    let f = (target - eye).normalize();
-    let r = f.cross(Vec3::Y).normalize();
-    let u = r.cross(f);
-    Camera {
-        name: "c".into(),
-        position: eye,
-        rotation: Quat::from_mat3(&glam::Mat3::from_cols(r, u, -f)),
-        yfov: yfov_deg.to_radians(),
-        width: 640,
-        height: 480,
-    }
+    test_kit::scenes::look_at("c", eye, target, yfov_deg, 640, 480)
 }
 
 fn scene(tris: Vec<TriangleDesc>, materials: Vec<Material>) -> Scene {
-    Scene::from_triangles(
-        std::path::Path::new("test"),
-        tris,
-        materials,
-        vec![],
-        vec![],
-    )
-    .unwrap()
+    test_kit::scenes::scene(tris, materials, vec![], vec![])
 }
 
 /// Follows the eye ray through (px, py) with its differential, taking at each specular
@@ -231,7 +199,6 @@ fn a_refracting_slab_scales_the_footprint_as_snell_says() {
     }
 }
 
-/// A UV sphere with smooth vertex normals.
 fn smooth_sphere(
     centre: Vec3,
     r: f32,
@@ -239,31 +206,7 @@ fn smooth_sphere(
     segments: u32,
     material: u32,
 ) -> Vec<TriangleDesc> {
-    let v = |i: u32, j: u32| {
-        let (t, p) = (
-            std::f32::consts::PI * i as f32 / rings as f32,
-            std::f32::consts::TAU * j as f32 / segments as f32,
-        );
-        Vec3::new(t.sin() * p.cos(), t.cos(), t.sin() * p.sin())
-    };
-    let mut tris = Vec::new();
-    for i in 0..rings {
-        for j in 0..segments {
-            let (a, b, c, d) = (v(i, j), v(i + 1, j), v(i + 1, j + 1), v(i, j + 1));
-            for t in [[a, c, b], [a, d, c]] {
-                if (t[1] - t[0]).cross(t[2] - t[0]).length() > 1e-9 {
-                    tris.push(TriangleDesc {
-                        positions: t.map(|n| centre + r * n),
-                        normals: Some(t),
-                        colors: None,
-                        material,
-                        object: material,
-                    });
-                }
-            }
-        }
-    }
-    tris
+    test_kit::scenes::smooth_sphere(centre, r, rings, segments, material, material)
 }
 
 #[test]

@@ -6,9 +6,7 @@ use std::path::Path;
 use glam::Vec3;
 use scene::{Material, Ray, Scene, TriangleDesc, dielectric, reflect};
 
-#[path = "common/rng.rs"]
-mod rng;
-use rng::Rng;
+use test_kit::Rng;
 
 /// A glass UV sphere (material 1) over a Lambertian floor (material 0), everything scaled by
 /// `scale` and moved by `shift`.
@@ -67,12 +65,13 @@ fn test_scene(scale: f32, shift: Vec3) -> Scene {
 /// Up to four specular bounces from a random ray aimed at the sphere; the list of
 /// (material, t, position, triangle, min barycentric) along the path.
 fn path(s: &Scene, scale: f32, shift: Vec3, rng: &mut Rng) -> Vec<(u32, f32, Vec3, u32, f32)> {
-    let o = Vec3::new(0.0, 0.55, 0.0) + 2.5 * rng.dir().abs().with_y(rng.next() + 0.1).normalize();
-    let target = Vec3::new(0.0, 0.55, 0.0) + 0.6 * (rng.dir() * rng.next());
+    let o =
+        Vec3::new(0.0, 0.55, 0.0) + 2.5 * rng.dir().abs().with_y(rng.next_f32() + 0.1).normalize();
+    let target = Vec3::new(0.0, 0.55, 0.0) + 0.6 * (rng.dir() * rng.next_f32());
     let mut ray = Ray::new(o * scale + shift, (target - o).normalize());
     let mut out = Vec::new();
     let mut inside = false;
-    let choose_reflect = rng.next() < 0.3;
+    let choose_reflect = rng.next_f32() < 0.3;
     for _ in 0..4 {
         let Some(h) = s.intersect(&ray) else { break };
         let b = h.barycentrics;
@@ -158,7 +157,7 @@ fn spawned_rays_never_hit_their_own_surface() {
         for i in 0..20000 {
             // Aim at the sphere from outside, including near-grazing hits.
             let o = c + rng.dir() * 3.0 * r;
-            let aim = c + rng.dir() * r * (0.9 + 0.1 * rng.next());
+            let aim = c + rng.dir() * r * (0.9 + 0.1 * rng.next_f32());
             let ray = Ray::new(o, (aim - o).normalize());
             let Some(h) = s.intersect(&ray) else { continue };
             if h.material != 1 || !h.is_front(ray.direction) {
@@ -166,7 +165,8 @@ fn spawned_rays_never_hit_their_own_surface() {
             }
             // Reflection about the geometric normal, and a tangent-ish direction just above it.
             let ng = h.geometric_normal;
-            let grazing = (ng.cross(rng.dir()).normalize() + ng * 1e-3 * rng.next()).normalize();
+            let grazing =
+                (ng.cross(rng.dir()).normalize() + ng * 1e-3 * rng.next_f32()).normalize();
             for d in [reflect(ray.direction, ng), grazing] {
                 if d.dot(ng) <= 0.0 {
                     continue;
@@ -226,7 +226,7 @@ fn closest_and_any_hit_agree_with_brute_force() {
     let mut rng = Rng(3);
     let mut tris = Vec::new();
     for _ in 0..300 {
-        let c = Vec3::new(rng.next(), rng.next(), rng.next()) * 4.0 - 2.0;
+        let c = Vec3::new(rng.next_f32(), rng.next_f32(), rng.next_f32()) * 4.0 - 2.0;
         tris.push([
             c + 0.6 * rng.dir(),
             c + 0.6 * rng.dir(),

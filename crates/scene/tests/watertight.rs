@@ -10,9 +10,7 @@ use glam::{DVec3, Quat, Vec3};
 use proptest::prelude::*;
 use scene::{Material, Ray, Scene, TriangleDesc};
 
-#[path = "common/rng.rs"]
-mod rng;
-use rng::Rng;
+use test_kit::Rng;
 
 fn scene_of(tris: &[[Vec3; 3]]) -> Scene {
     let descs = tris
@@ -183,7 +181,8 @@ fn transverse(rng: &mut Rng, tris: &[[Vec3; 3]], faces: &[usize]) -> Option<Vec3
     let mean = faces.iter().map(|&f| normal(&tris[f])).sum::<Vec3>();
     let mean = mean.try_normalize()?;
     for _ in 0..20 {
-        let d = (mean * if rng.next() < 0.5 { 1.0 } else { -1.0 } + 0.8 * rng.dir()).normalize();
+        let d =
+            (mean * if rng.next_f32() < 0.5 { 1.0 } else { -1.0 } + 0.8 * rng.dir()).normalize();
         let cos: Vec<f32> = faces.iter().map(|&f| normal(&tris[f]).dot(d)).collect();
         if cos.iter().all(|&c| c > 0.2) || cos.iter().all(|&c| c < -0.2) {
             return Some(d);
@@ -209,7 +208,7 @@ fn check_mesh(s: &Scene, tris: &[[Vec3; 3]], far: f32, rng: &mut Rng, rays: usiz
             // Exact endpoints and the midpoint as well as arbitrary points on the edge.
             let x = match i % 7 {
                 0 => 0.5,
-                _ => rng.next(),
+                _ => rng.next_f32(),
             };
             (*a + (*b - *a) * x, f.clone())
         };
@@ -264,7 +263,7 @@ fn grid(n: usize, rot: Quat, scale: f32, shift: Vec3, rng: &mut Rng) -> Vec<[Vec
     for i in 0..n {
         for j in 0..n {
             let (a, b, c, d) = (p(i, j), p(i + 1, j), p(i + 1, j + 1), p(i, j + 1));
-            if rng.next() < 0.5 {
+            if rng.next_f32() < 0.5 {
                 tris.push([a, c, b]);
                 tris.push([a, d, c]);
             } else {
