@@ -3,7 +3,7 @@
 //! - `mirror_error photons SCENE --emitted N -o STREAM`: the mirror scene's caustic photons
 //!   generated analytically (no photon tracer), as a photon stream for photon-balance;
 //! - `mirror_error compare SCENE EXR`: the caustic layer of a rendered view against the closed
-//!   form of SCENES.md, as one JSON line.
+//!   form of docs/scenes.md, as one JSON line.
 
 use std::path::PathBuf;
 
@@ -48,7 +48,7 @@ enum Cmd {
     },
 }
 
-/// The setup of SCENES.md with the light read from the scene file.
+/// The setup of docs/scenes.md with the light read from the scene file.
 fn setup(scene: &Scene) -> Result<MirrorSetup> {
     let light = scene.lights.first().context("the scene has no light")?;
     Ok(MirrorSetup {

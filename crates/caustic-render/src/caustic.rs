@@ -2,7 +2,7 @@
 //! paper's disc of N photons, the pixel's footprint, or the larger of the footprint and a
 //! small disc) and the map searches that gather its photons.
 //!
-//! The footprint estimate (DESIGN.md, "Beyond the paper"):
+//! The footprint estimate (docs/algorithm.md, "The pixel-footprint estimate"):
 //!
 //! ```text
 //! L_pixel(x, w_r) ~= 1/A * sum_{p in footprint} f_r(x, w_r, w_p) dPhi_p

@@ -1,4 +1,4 @@
-//! The `mirror` scene's closed form (SCENES.md), the renderer's independent answer: the caustic
+//! The closed form of `mirror` (docs/scenes.md), the renderer's independent answer: the caustic
 //! on the floor is the light of the image source l' (the light mirrored in the plane of the
 //! mirror). At a floor point p whose segment to l' crosses the mirror rectangle,
 //! `E(p) = I (l'-p).y / |l'-p|^3` and the caustic radiance is `L = f_r(w_o, w_i) E(p)` with
@@ -30,7 +30,7 @@ pub struct MirrorSetup {
 }
 
 impl MirrorSetup {
-    /// The scene of SCENES.md.
+    /// The scene of docs/scenes.md.
     pub fn canonical() -> MirrorSetup {
         MirrorSetup {
             light: Vec3::new(-0.5, 0.5, 0.0),

@@ -1,4 +1,4 @@
-//! The caustic radiance estimate (DESIGN.md, "The radiance estimate"):
+//! The caustic radiance estimate (docs/algorithm.md, "The radiance estimate"):
 //!
 //! ```text
 //! L_r(x, w_r) ~= 1/(pi r^2) * sum_p f_r(x, w_r, w_p) * dPhi_p

@@ -1,4 +1,4 @@
-//! Progressive maps (DESIGN.md, "Beyond the paper"): independent photon maps (other seeds, or
+//! Progressive maps (docs/algorithm.md): independent photon maps (other seeds, or
 //! the shards of one trace each balanced on its own) rendered in turn, one in memory at a time,
 //! their caustic estimates accumulated with weights proportional to their emitted photons, so
 //! the image after k maps is the estimate from all their photons and a render can be stopped

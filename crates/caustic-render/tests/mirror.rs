@@ -1,4 +1,4 @@
-//! The caustic layer of the mirror scene against its closed form (SCENES.md), with photons
+//! The caustic layer of the mirror scene against its closed form (docs/scenes.md), with photons
 //! generated analytically (independent of the photon tracer). The full-size target (1e6
 //! photons, N = 500: bias within 1%, RMS within 6%) is measured by scripts/mirror-error; here a
 //! smaller image and N = 200, with bounds loosened accordingly: the bias allows N/(N-1) - 1 =

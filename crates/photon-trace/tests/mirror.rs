@@ -1,4 +1,4 @@
-//! The mirror scene's closed form (SCENES.md): the caustic on the floor is the light of the
+//! The mirror scene's closed form (docs/scenes.md): the caustic on the floor is the light of the
 //! image source l' = (-1.5, 0.5, 0), E(p) = I (l' - p).y / |l' - p|^3 wherever the segment
 //! p -> l' crosses the mirror rectangle. The power stored on the floor must match the integral
 //! of E over that region within the Monte Carlo error, and every stored photon must point at l'.

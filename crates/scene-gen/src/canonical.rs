@@ -1,4 +1,4 @@
-//! The scenes of SCENES.md, to its numbers.
+//! The scenes of docs/scenes.md, to its numbers.
 
 use glam::{DVec3, Vec3};
 
@@ -81,7 +81,7 @@ pub fn mirror(name: &str, floor_material: MaterialSpec) -> SceneSpec {
     }
 }
 
-/// The ring's views: SCENES.md's camera first, then seven more around the ring at other
+/// The ring's views (docs/scenes.md): `Camera` first, then seven more around the ring at other
 /// heights and distances, every one seeing the floor inside the ring (one map, eight views).
 fn ring_cameras() -> Vec<CameraSpec> {
     let mut v = vec![camera(
@@ -114,7 +114,7 @@ fn ring_cameras() -> Vec<CameraSpec> {
     v
 }
 
-/// The ring scene; `views`: the eight cameras of [`ring_cameras`], else SCENES.md's one.
+/// The ring scene; `views`: the eight cameras of [`ring_cameras`], else docs/scenes.md's first.
 pub fn ring(name: &str, sigma: Option<f32>, views: bool) -> SceneSpec {
     let mut black = cylinder(1.02, 0.0, 0.4, 512, false);
     black.extend(&annulus(1.0, 1.02, 0.4, 512, true));

@@ -10,7 +10,7 @@ use serde_json::{Map, Value, json};
 use crate::json::{num, nums};
 use crate::{CameraSpec, MaterialSpec, SceneSpec};
 
-/// Candela per W/sr (SCENES.md: radiant intensity = intensity x colour / 683).
+/// Candela per W/sr (docs/scenes.md: radiant intensity = intensity x colour / 683).
 pub const LUMENS_PER_WATT: f32 = 683.0;
 
 const ARRAY_BUFFER: u32 = 34962;

@@ -1,4 +1,4 @@
-//! The canonical scenes of SCENES.md, generated deterministically as glTF 2.0 files in the shape
+//! The canonical scenes of docs/scenes.md, generated deterministically as glTF 2.0 in the shape
 //! Blender's exporter writes (factors at their defaults omitted, `doubleSided` materials,
 //! KHR_lights_punctual lights in candela, node translations and rotations on cameras and light):
 //! cylinders, annuli, spheres, quads, surfaces of revolution and a fractal heightfield as

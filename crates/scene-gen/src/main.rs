@@ -5,7 +5,7 @@ use std::path::PathBuf;
 use anyhow::{Context, bail};
 use clap::Parser;
 
-/// Generate the canonical scenes of SCENES.md as glTF 2.0 (.gltf + .bin).
+/// Generate the canonical scenes of docs/scenes.md as glTF 2.0 (.gltf + .bin).
 #[derive(Parser)]
 #[command(version, about)]
 struct Args {

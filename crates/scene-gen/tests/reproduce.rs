@@ -77,7 +77,7 @@ fn the_ring_keeps_its_first_camera_and_has_eight_views_of_the_floor_inside_it() 
     assert_eq!(first.look_at, glam::Vec3::new(0.0, 0.0, 0.1));
     assert_eq!((first.width, first.height), (640, 480));
     // Each view's central ray reaches the floor inside the ring, and so does a good part of
-    // the view (a fifth or more; SCENES.md's first camera: 29%).
+    // the view (a fifth or more; the first camera of docs/scenes.md: 29%).
     let tmp = tempfile::tempdir().unwrap();
     let w = scene_gen::write(ring, tmp.path()).unwrap();
     let s = scene::Scene::load(&w.gltf).unwrap();

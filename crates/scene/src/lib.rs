@@ -1,11 +1,11 @@
 //! The scene library shared by the photon tracer and the renderer: glTF 2.0 loading (meshes,
-//! cameras, KHR_lights_punctual lights, the material mapping of SCENES.md), ray casting over an
+//! cameras, KHR_lights_punctual lights, materials mapped as in docs/scenes.md), ray casting over an
 //! obvhs CWBVH with a watertight triangle test (Woop, Benthin and Wald: no ray slips between
 //! triangles sharing an edge) and scale-independent self-intersection avoidance, and the
 //! materials of the paper: perfect mirror, smooth dielectric (with nested media), Lambert and
 //! Schlick.
 //!
-//! Scene conventions beyond SCENES.md:
+//! Scene conventions (docs/scenes.md has them all):
 //! - nested dielectrics: a material's `extras` may carry `"priority": <integer>` (default 0);
 //!   where two solids overlap the higher priority is the medium present (Schmidt and Budge);
 //!   see [`MediumStack`]. A liquid in a glass: glass 2, liquid 1, the liquid's surface slightly

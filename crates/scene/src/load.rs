@@ -1,6 +1,6 @@
 //! glTF 2.0 loading: the default scene's triangle primitives under their node transforms,
 //! perspective cameras, KHR_lights_punctual point and spot lights, and the materials mapped as
-//! SCENES.md says.
+//! docs/scenes.md says.
 
 use std::collections::{BTreeMap, BTreeSet};
 use std::path::Path;

@@ -1,4 +1,4 @@
-//! The four kinds of material (plus black) and the glTF mapping of SCENES.md, tested in order:
+//! The four kinds of material (plus black) and the glTF mapping of docs/scenes.md, tested in order:
 //! smooth dielectric, perfect mirror, Schlick receiver, Lambertian receiver.
 
 use glam::Vec3;
@@ -71,7 +71,7 @@ pub struct MaterialDesc {
 /// is ignored with a warning.
 pub const SMOOTH_ROUGHNESS: f32 = 0.1;
 
-/// Maps a glTF material to one of ours exactly as SCENES.md says, with the glTF defaults for
+/// Maps a glTF material to one of ours exactly as docs/scenes.md says, with the glTF defaults for
 /// absent factors (metallic 1, roughness 1, baseColor 1, ior 1.5). Returns the material and
 /// warnings; an error for values that make no sense (a sigma outside (0, 1]).
 pub fn map_material(d: &MaterialDesc) -> Result<(Material, Vec<String>), String> {

@@ -1,4 +1,5 @@
-//! The Schlick BRDF the paper uses for its non-Lambertian receivers, exactly as DESIGN.md writes it:
+//! The Schlick BRDF of the paper's non-Lambertian receivers, exactly as the paper writes it
+//! (docs/algorithm.md, "The Schlick BRDF"):
 //!
 //! ```text
 //! f_r = c [ (1 - G(v) G(v'))/pi + G(v) G(v')/(4 pi v v') * sigma / (1 + sigma t^2 - t^2)^2 ]

@@ -1,7 +1,7 @@
 //! A small textured scene committed in `tests/data/` for trying the whole pipeline on a
 //! base-colour texture: the `mirror` scene's floor (x, z in [-2, 2], Lambertian) carrying an
 //! 8x8 checker of sRGB greys 204 and 51 repeated twice (REPEAT, NEAREST), the mirror at x = -1,
-//! the 1 W/sr light at (-0.5, 0.5, 0) and the camera of SCENES.md.
+//! the 1 W/sr light at (-0.5, 0.5, 0) and the camera of docs/scenes.md.
 //!
 //! The test rebuilds the files and checks that the committed ones are identical; run it with
 //! `SCENE_WRITE_TEST_DATA=1` to rewrite them.

@@ -1,4 +1,4 @@
-//! The mirror scene of SCENES.md built in memory (no glTF loader, no photon tracer), and a way
+//! The mirror scene of docs/scenes.md built in memory (no glTF loader, no photon tracer), and a way
 //! to render it with the library.
 
 #![allow(dead_code)]
