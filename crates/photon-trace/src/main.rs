@@ -5,8 +5,9 @@ use std::path::PathBuf;
 use std::process::ExitCode;
 
 use anyhow::{Context, Result};
+use clap::builder::TypedValueParser;
 use clap::{Parser, ValueEnum};
-use photon_trace::{Aiming, Options, Shard, run};
+use photon_trace::{Aiming, Options, Sequence, Shard, run};
 use tool_support::{Output, refuse_terminal, warn, write_json};
 
 const TOOL: &str = "photon-trace";
@@ -37,6 +38,13 @@ struct Args {
     /// aiming does not bias; converges far more slowly).
     #[arg(long, hide = true, value_enum, default_value_t = AimingArg::Projected)]
     emission: AimingArg,
+    /// Where the photons' emission directions come from: r2 (default), a randomly shifted
+    /// low-discrepancy sequence that spreads them evenly (lower error at the same photon
+    /// count), or random (independent random numbers).
+    #[arg(long, default_value_t = Sequence::R2,
+          value_parser = clap::builder::PossibleValuesParser::new(Sequence::NAMES)
+              .map(|s| s.parse::<Sequence>().expect("a listed name")))]
+    sequence: Sequence,
 }
 
 #[derive(Clone, Copy, Debug, ValueEnum)]
@@ -76,6 +84,7 @@ fn real_main() -> Result<()> {
         seed: args.seed,
         shard: args.shard,
         aiming: args.emission.into(),
+        sequence: args.sequence,
     };
     if !scene.has_specular() {
         eprintln!(
