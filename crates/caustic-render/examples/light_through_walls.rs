@@ -25,7 +25,11 @@ fn main() -> Result<()> {
     };
     let scene = Scene::load(&PathBuf::from(scene))?;
     let layers = read_exr(&PathBuf::from(exr))?;
-    let mut camera = scene.cameras.first().context("the scene has no camera")?.clone();
+    let mut camera = scene
+        .cameras
+        .first()
+        .context("the scene has no camera")?
+        .clone();
     camera.width = layers.width;
     camera.height = layers.height;
     // The ring of SCENES.md: inner wall radius 1.0, outer 1.02, floor at y = 0.

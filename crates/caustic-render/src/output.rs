@@ -34,7 +34,7 @@ fn write_atomically(path: &Path, write: impl FnOnce(&mut dyn Write) -> Result<()
     tool_support::write_atomically(path, |w| write(w))
 }
 
-/// The one-part EXR: 12 float32 channels, uncompressed-lossless (ZIP), no exposure applied.
+/// The one-part EXR: 12 float32 channels, lossless ZIP compression, no exposure applied.
 pub fn write_exr(path: &Path, layers: &Layers) -> Result<()> {
     use exr::prelude::*;
     let size = Vec2(layers.width as usize, layers.height as usize);

@@ -11,7 +11,8 @@
 //!   [`emitter`]: photons split between lights by power, and the power normalisation (a stored
 //!   photon carries the power it would have if the run had emitted one photon in total).
 //! - [`trace`]: one photon's path; [`mod@run`]: batches in parallel, streamed out in order.
-//! - [`rng`]: counter-based random numbers; [`shard`]: `--shard i/n` blocks of the sequence.
+//! - [`rng`]: counter-based random numbers; [`shard`]: `--shard i/n`, interleaved parts of the
+//!   sequence.
 //!
 //! The run is deterministic: photon `k`'s numbers depend only on `(seed, k)` ([`rng::PhotonRng`],
 //! [`sequence`]), so the output is the same for any thread count, and shards (`--shard i/n`,

@@ -96,8 +96,8 @@ struct Cli {
     #[arg(long, value_enum, default_value_t = EstimateArg::Auto)]
     estimate: EstimateArg,
 
-    /// N of the paper's estimate (--estimate knn, and wherever a footprint is unusable):
-    /// photons used by each caustic radiance estimate.
+    /// N of the paper's estimate (--estimate knn; and --estimate footprint where a footprint
+    /// is unusable): photons used by each caustic radiance estimate.
     #[arg(long, default_value_t = 100)]
     nearest: usize,
 
