@@ -8,6 +8,9 @@
 //! - `specular`: the part of `beauty` reached through at least one mirror or dielectric bounce
 //!   (so it overlaps `direct` and `caustic`; `beauty - specular` is what receivers seen directly
 //!   contribute).
+//! - `receiver`: the fraction of the pixel's samples whose eye ray's first hit is a material that
+//!   receives caustics (a mask: the pixels where comparing the caustic layer with a reference
+//!   means something, without the scene).
 
 use glam::Vec3;
 
@@ -18,6 +21,8 @@ pub struct Sample {
     pub caustic: Vec3,
     /// The part of `direct + caustic` that arrived through at least one specular bounce.
     pub specular: Vec3,
+    /// Whether the eye ray's first hit receives caustics.
+    pub receiver: bool,
 }
 
 impl Sample {
@@ -35,6 +40,8 @@ pub struct PixelSum {
     pub direct: Vec3,
     pub caustic: Vec3,
     pub specular: Vec3,
+    /// Samples whose first hit receives caustics.
+    pub receivers: u32,
     pub samples: u32,
 }
 
@@ -48,6 +55,7 @@ impl PixelSum {
         self.direct += s.direct;
         self.caustic += s.caustic;
         self.specular += s.specular;
+        self.receivers += u32::from(s.receiver);
         self.samples += 1;
         true
     }
@@ -56,6 +64,7 @@ impl PixelSum {
         self.direct += other.direct;
         self.caustic += other.caustic;
         self.specular += other.specular;
+        self.receivers += other.receivers;
         self.samples += other.samples;
     }
 
@@ -69,6 +78,8 @@ impl PixelSum {
             direct: self.direct * inv,
             caustic: self.caustic * inv,
             specular: self.specular * inv,
+            // Every sample's first hit receives caustics (the fraction is in `Layers`).
+            receiver: self.receivers == self.samples,
         }
     }
 }
@@ -82,6 +93,8 @@ pub struct Layers {
     pub direct: Vec<Vec3>,
     pub caustic: Vec<Vec3>,
     pub specular: Vec<Vec3>,
+    /// Fraction of each pixel's samples whose first hit receives caustics.
+    pub receiver: Vec<f32>,
 }
 
 impl Layers {
@@ -96,6 +109,16 @@ impl Layers {
             direct: means.iter().map(|m| m.direct).collect(),
             caustic: means.iter().map(|m| m.caustic).collect(),
             specular: means.iter().map(|m| m.specular).collect(),
+            receiver: sums
+                .iter()
+                .map(|s| {
+                    if s.samples == 0 {
+                        0.0
+                    } else {
+                        s.receivers as f32 / s.samples as f32
+                    }
+                })
+                .collect(),
         }
     }
 
@@ -115,6 +138,7 @@ mod tests {
             direct: Vec3::ONE,
             caustic: Vec3::splat(2.0),
             specular: Vec3::ZERO,
+            receiver: true,
         }));
         assert!(!p.add(&Sample {
             direct: Vec3::new(f32::NAN, 0.0, 0.0),
@@ -127,6 +151,7 @@ mod tests {
         assert_eq!(p.samples, 1);
         let l = Layers::from_sums(1, 1, &[p, PixelSum::default()][..1]);
         assert_eq!(l.beauty[0], Vec3::splat(3.0));
+        assert_eq!(l.receiver[0], 1.0, "the dropped samples do not count");
     }
 
     #[test]
@@ -137,10 +162,12 @@ mod tests {
                 direct: Vec3::splat(0.1 * i as f32),
                 caustic: Vec3::new(0.3, 1e-3 * i as f32, 7.0),
                 specular: Vec3::splat(0.05),
+                receiver: i % 2 == 0,
             });
         }
         let l = Layers::from_sums(1, 1, &[p]);
         assert_eq!(l.beauty[0], l.direct[0] + l.caustic[0]);
+        assert_eq!(l.receiver[0], 4.0 / 7.0);
         let empty = Layers::from_sums(1, 1, &[PixelSum::default()]);
         assert_eq!(empty.beauty[0], Vec3::ZERO);
     }

@@ -23,6 +23,7 @@ enum FilterArg {
 ///
 /// Writes a one-part float32 EXR (channels R,G,B = beauty; direct.*, caustic.*, specular.*)
 /// in W/(m^2 sr), no exposure applied, and an sRGB PNG preview of the beauty layer.
+/// receiver.Y is the fraction of a pixel's samples whose first hit receives caustics.
 /// Layers: direct and caustic are summed along the whole specular eye path;
 /// beauty = direct + caustic; specular = the part of beauty reached through at least one
 /// mirror or glass bounce.

@@ -1,5 +1,5 @@
-//! Writing the image: a ONE-part float32 OpenEXR with the channels `R`, `G`, `B` (beauty) and
-//! `direct.R` ... `specular.B` (the names Blender, Nuke and OpenEXR's tools group into layers;
+//! Writing the image: a ONE-part float32 OpenEXR with the channels `R`, `G`, `B` (beauty),
+//! `direct.R` ... `specular.B` and `receiver.Y` (the mask of [`Layers::receiver`]) (the names Blender, Nuke and OpenEXR's tools group into layers;
 //! the exr crate would write separate `Layer`s as a multi-part file, which many readers show only
 //! the first part of), and an sRGB PNG preview. Both are written to a temporary file in the
 //! destination directory and renamed into place, so a reader never sees half a file.
@@ -13,7 +13,7 @@ use glam::Vec3;
 use crate::film::Layers;
 
 /// The EXR channel names, in the order `write_exr` builds them (the file stores them sorted).
-pub const CHANNELS: [&str; 12] = [
+pub const CHANNELS: [&str; 13] = [
     "R",
     "G",
     "B",
@@ -26,6 +26,7 @@ pub const CHANNELS: [&str; 12] = [
     "specular.R",
     "specular.G",
     "specular.B",
+    "receiver.Y",
 ];
 
 /// Writes `path` atomically: `write` fills a temporary file beside it, then it is renamed.
@@ -65,7 +66,7 @@ pub fn write_atomically(
     Ok(())
 }
 
-/// The one-part EXR: 12 float32 channels, uncompressed-lossless (ZIP), no exposure applied.
+/// The one-part EXR: 13 float32 channels, uncompressed-lossless (ZIP), no exposure applied.
 pub fn write_exr(path: &Path, layers: &Layers) -> Result<()> {
     use exr::prelude::*;
     let size = Vec2(layers.width as usize, layers.height as usize);
@@ -84,6 +85,10 @@ pub fn write_exr(path: &Path, layers: &Layers) -> Result<()> {
             list.push(channel(&format!("{prefix}{name}"), img, c));
         }
     }
+    list.push(AnyChannel::new(
+        "receiver.Y",
+        FlatSamples::F32(layers.receiver.clone()),
+    ));
     let layer = Layer::new(
         size,
         LayerAttributes::default(),
@@ -103,7 +108,7 @@ pub fn write_exr(path: &Path, layers: &Layers) -> Result<()> {
     })
 }
 
-/// Reads back an EXR written by [`write_exr`] (one part, the twelve channels).
+/// Reads back an EXR written by [`write_exr`] (one part, the thirteen channels).
 pub fn read_exr(path: &Path) -> Result<crate::film::Layers> {
     use exr::prelude::*;
     let image = read()
@@ -124,9 +129,15 @@ pub fn read_exr(path: &Path) -> Result<crate::film::Layers> {
     let layer = &image.layer_data[0];
     let (w, h) = (layer.size.0, layer.size.1);
     let mut planes: Vec<Vec<Vec3>> = vec![vec![Vec3::ZERO; w * h]; 4];
+    let mut receiver = vec![0.0; w * h];
     let mut seen = 0;
     for ch in &layer.channel_data.list {
         let name = ch.name.to_string();
+        if name == "receiver.Y" {
+            receiver = ch.sample_data.values_as_f32().collect();
+            seen += 1;
+            continue;
+        }
         let (plane, c) = match name.split_once('.') {
             None => (0, name.as_str()),
             Some(("direct", c)) => (1, c),
@@ -142,8 +153,12 @@ pub fn read_exr(path: &Path) -> Result<crate::film::Layers> {
         }
         seen += 1;
     }
-    if seen != 12 {
-        anyhow::bail!("{}: {seen} of the 12 expected channels", path.display());
+    if seen != CHANNELS.len() {
+        anyhow::bail!(
+            "{}: {seen} of the {} expected channels",
+            path.display(),
+            CHANNELS.len()
+        );
     }
     let specular = planes.pop().unwrap_or_default();
     let caustic = planes.pop().unwrap_or_default();
@@ -156,6 +171,7 @@ pub fn read_exr(path: &Path) -> Result<crate::film::Layers> {
         direct,
         caustic,
         specular,
+        receiver,
     })
 }
 
@@ -234,6 +250,7 @@ mod tests {
             direct: f(10.0),
             caustic: f(100.0),
             specular: f(1000.0),
+            receiver: (0..n).map(|i| (i % 3) as f32 / 2.0).collect(),
         }
     }
 
@@ -252,7 +269,7 @@ mod tests {
     }
 
     #[test]
-    fn exr_is_one_part_with_the_twelve_channels() {
+    fn exr_is_one_part_with_the_thirteen_channels() {
         use exr::prelude::*;
         let dir = tempfile::tempdir().unwrap();
         let path = dir.path().join("t.exr");
@@ -284,6 +301,10 @@ mod tests {
                 panic!("{} is not f32", ch.name);
             };
             let name = ch.name.to_string();
+            if name == "receiver.Y" {
+                assert_eq!(v, &l.receiver);
+                continue;
+            }
             let (img, c) = match name.split_once('.') {
                 None => (&l.beauty, name.as_str()),
                 Some(("direct", c)) => (&l.direct, c),

@@ -121,6 +121,7 @@ impl Whitted<'_> {
         match *self.scene.material(&hit) {
             Material::Black => {}
             Material::Lambert { .. } | Material::Schlick { .. } => {
+                out.receiver |= path.depth == 0; // the eye ray's first hit (the `receiver` mask)
                 let (direct, caustic) = self.receiver(&hit, wo, st);
                 out.direct += throughput * direct;
                 out.caustic += throughput * caustic;
