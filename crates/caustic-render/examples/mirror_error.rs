@@ -8,7 +8,7 @@
 use std::path::PathBuf;
 
 use anyhow::{Context, Result};
-use caustic_render::closed_form::{MirrorSetup, caustic_error};
+use caustic_compare::closed_form::{MirrorSetup, caustic_error};
 use caustic_render::output::read_exr;
 use clap::{Parser, Subcommand};
 use photon_map::{StreamInfo, StreamWriter};
@@ -48,16 +48,6 @@ enum Cmd {
     },
 }
 
-/// The setup of SCENES.md with the light read from the scene file.
-fn setup(scene: &Scene) -> Result<MirrorSetup> {
-    let light = scene.lights.first().context("the scene has no light")?;
-    Ok(MirrorSetup {
-        light: light.position,
-        intensity: light.intensity,
-        ..MirrorSetup::canonical()
-    })
-}
-
 fn main() -> Result<()> {
     match Cli::parse().cmd {
         Cmd::Photons {
@@ -67,7 +57,8 @@ fn main() -> Result<()> {
             output,
         } => {
             let s = Scene::load(&scene).map_err(|e| anyhow::anyhow!("{e}"))?;
-            let photons = setup(&s)?.photons(emitted, seed);
+            let mut rng = caustic_render::sampling::Rng::new(seed, 0x6d69_7272_6f72);
+            let photons = MirrorSetup::from_scene(&s, &scene)?.photons(emitted, || rng.next_f32());
             let info = StreamInfo {
                 scene_hash: photon_map::scene_hash(&scene)?,
                 seed,
@@ -95,7 +86,8 @@ fn main() -> Result<()> {
                 .get(camera)
                 .context("no such camera")?
                 .with_resolution(layers.width, layers.height);
-            let err = caustic_error(&s, &cam, &layers.caustic, &setup(&s)?, margin_px, margin_m);
+            let setup = MirrorSetup::from_scene(&s, &scene)?;
+            let err = caustic_error(&s, &cam, &layers.caustic, &setup, margin_px, margin_m)?;
             println!("{}", serde_json::to_string(&err)?);
         }
     }

@@ -18,7 +18,6 @@
 //! ```
 
 pub mod adaptive;
-pub mod closed_form;
 pub mod estimate;
 pub mod film;
 pub mod output;

@@ -5,7 +5,7 @@ mod common;
 use std::path::Path;
 use std::process::{Command, Output};
 
-use caustic_render::closed_form::{MirrorSetup, caustic_error};
+use caustic_compare::closed_form::{MirrorSetup, caustic_error};
 use caustic_render::output::read_exr;
 
 fn render(args: &[&dyn AsRef<std::ffi::OsStr>]) -> Output {
@@ -63,9 +63,9 @@ fn mirror_scene_end_to_end() {
     // The glTF loader's units (683 lm/W) and camera agree with the closed form.
     let s = scene::Scene::load(&scene).unwrap();
     let cam = s.cameras[0].with_resolution(160, 120);
-    let err = caustic_error(&s, &cam, &layers.caustic, &MirrorSetup::canonical(), 3, 0.1);
+    let err = caustic_error(&s, &cam, &layers.caustic, &MirrorSetup::canonical(), 3, 0.1).unwrap();
     assert!(err.pixels > 2000, "{err:?}");
-    assert!(err.mean_relative_bias.abs() < 0.04, "{err:?}");
+    assert!(err.bias.abs() < 0.04, "{err:?}");
     // Beauty is direct + caustic; specular is the part through the mirror, within beauty.
     for i in 0..layers.beauty.len() {
         assert_eq!(layers.beauty[i], layers.direct[i] + layers.caustic[i]);

@@ -7,7 +7,7 @@
 
 mod common;
 
-use caustic_render::closed_form::{MirrorSetup, caustic_error};
+use caustic_compare::closed_form::{MirrorSetup, caustic_error};
 use glam::Vec3;
 use photon_map::PhotonMap;
 use scene::Material;
@@ -15,22 +15,20 @@ use scene::Material;
 fn check(floor: Material, emitted: u64, nearest: usize, bias_max: f64, rms_max: f64) {
     let scene = common::mirror_scene(floor, 160, 120);
     let setup = MirrorSetup::canonical();
-    let photons = setup.photons(emitted, 11);
+    let mut rng = caustic_render::sampling::Rng::new(11, 0x6d69_7272_6f72);
+    let photons = setup.photons(emitted, || rng.next_f32());
     assert!(photons.len() as u64 > emitted / 10);
     let map = PhotonMap::balanced_in_memory(photons, emitted);
     let t = std::time::Instant::now();
     let layers = common::render(&scene, &map, nearest, 0.25, 1);
     eprintln!("render {:.2} s", t.elapsed().as_secs_f64());
-    let err = caustic_error(&scene, &scene.cameras[0], &layers.caustic, &setup, 3, 0.1);
+    let err = caustic_error(&scene, &scene.cameras[0], &layers.caustic, &setup, 3, 0.1).unwrap();
     eprintln!("{floor:?}: {err:?}");
     assert!(err.pixels > 2000, "{err:?}");
-    assert!(err.mean_relative_bias.abs() < bias_max, "{err:?}");
-    assert!(err.relative_rms < rms_max, "{err:?}");
+    assert!(err.bias.abs() < bias_max, "{err:?}");
+    assert!(err.rel_rmse < rms_max, "{err:?}");
     // A kNN estimate's own relative noise is about 1/sqrt(N) per pixel.
-    assert!(
-        err.pixel_relative_rms < 1.3 / (nearest as f64).sqrt(),
-        "{err:?}"
-    );
+    assert!(err.pixel_rel_rms < 1.3 / (nearest as f64).sqrt(), "{err:?}");
     // Beauty is exactly direct + caustic.
     for i in 0..layers.beauty.len() {
         assert_eq!(layers.beauty[i], layers.direct[i] + layers.caustic[i]);

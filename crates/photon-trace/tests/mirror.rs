@@ -1,11 +1,13 @@
-//! The mirror scene's closed form (SCENES.md): the caustic on the floor is the light of the
-//! image source l' = (-1.5, 0.5, 0), E(p) = I (l' - p).y / |l' - p|^3 wherever the segment
-//! p -> l' crosses the mirror rectangle. The power stored on the floor must match the integral
-//! of E over that region within the Monte Carlo error, and every stored photon must point at l'.
+//! The mirror scene's closed form (SCENES.md, caustic_compare::closed_form): the caustic on
+//! the floor is the light of the image source l' = (-1.5, 0.5, 0), E(p) = I (l' - p).y /
+//! |l' - p|^3 wherever the segment p -> l' crosses the mirror rectangle. The power stored on the
+//! floor must match the integral of E over that region within the Monte Carlo error, and every
+//! stored photon must point at l'.
 
 use std::path::PathBuf;
 
-use glam::DVec3;
+use caustic_compare::closed_form::MirrorSetup;
+use glam::{DVec3, Vec3};
 use photon_map::Photon;
 use photon_trace::{Aiming, Emitter, Shard, trace_batch};
 use scene::Scene;
@@ -14,25 +16,20 @@ fn scene_path(name: &str) -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR")).join(format!("../../scenes/{name}.gltf"))
 }
 
-const IMAGE_SOURCE: DVec3 = DVec3::new(-1.5, 0.5, 0.0);
-const INTENSITY: f64 = 1.0; // W/sr, white
-
-/// Whether the segment from floor point (x, 0, z) to l' crosses the mirror x = -1,
-/// y in [0, 1], z in [-1, 1].
-fn lit_by_mirror(x: f64, z: f64) -> bool {
-    if x <= -1.0 {
-        return false;
-    }
-    // Fraction of the way from p to l' at which x = -1.
-    let s = (x + 1.0) / (x + 1.5);
-    let y = 0.5 * s;
-    let zc = z * (1.0 - s);
-    (0.0..=1.0).contains(&y) && zc.abs() <= 1.0
+fn floor_point(x: f64, z: f64) -> Vec3 {
+    Vec3::new(x as f32, 0.0, z as f32)
 }
 
+/// Whether the segment from floor point (x, 0, z) to l' crosses the mirror.
+fn lit_by_mirror(x: f64, z: f64) -> bool {
+    MirrorSetup::canonical().in_caustic(floor_point(x, z))
+}
+
+/// E of the image source (the caller keeps to the lit region), one channel.
 fn irradiance(x: f64, z: f64) -> f64 {
-    let d = IMAGE_SOURCE - DVec3::new(x, 0.0, z);
-    INTENSITY * d.y / d.length().powi(3)
+    MirrorSetup::canonical()
+        .image_irradiance(floor_point(x, z))
+        .y as f64
 }
 
 /// Composite Simpson on [a, b] with n (even) intervals.
@@ -165,7 +162,8 @@ fn stored_directions_point_at_the_image_source() {
     // The 20-byte record's direction quantisation: at most 0.8 degrees (photon-map's bound).
     let bound = 0.8f64.to_radians() + 1e-4;
     for c in &caustics {
-        let to_image = (IMAGE_SOURCE - c.position.as_dvec3()).normalize();
+        let to_image = (MirrorSetup::canonical().image_source().as_dvec3() - c.position.as_dvec3())
+            .normalize();
         // Exact (before quantisation) ...
         let exact = c.incoming.as_dvec3().angle_between(to_image);
         assert!(exact < 1e-3, "incoming {} vs {to_image}", c.incoming);

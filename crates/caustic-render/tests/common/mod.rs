@@ -161,8 +161,9 @@ pub fn mirror_map(
     emitted: u64,
     unbalanced: bool,
 ) -> std::path::PathBuf {
-    use caustic_render::closed_form::MirrorSetup;
-    let photons = MirrorSetup::canonical().photons(emitted, 5);
+    use caustic_compare::closed_form::MirrorSetup;
+    let mut rng = caustic_render::sampling::Rng::new(5, 0x6d69_7272_6f72);
+    let photons = MirrorSetup::canonical().photons(emitted, || rng.next_f32());
     let stream = dir.join(format!("{name}.stream"));
     let info = photon_map::StreamInfo {
         scene_hash: photon_map::scene_hash(hash_of).expect("scene hash"),

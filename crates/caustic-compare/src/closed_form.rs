@@ -5,14 +5,17 @@
 //! `w_i = (l'-p)/|l'-p|`.
 //!
 //! Also here: the scene's caustic photons generated analytically (no photon tracer involved),
-//! with the power normalisation of the pipeline contract, and the error of a rendered caustic
-//! layer against the closed form over the floor pixels a few pixels inside the caustic's edges.
+//! with the power normalisation of the pipeline contract, and the closed form as a reference
+//! image over the floor pixels a few pixels inside the caustic's edges.
+
+use std::path::Path;
 
 use glam::Vec3;
 use photon_map::Photon;
 use scene::{Camera, Scene};
 
-use crate::sampling::Rng;
+use crate::CompareError;
+use crate::compare::{Comparison, channel_mean, compare};
 
 /// The geometry of the mirror scene: a point light, a mirror rectangle in a plane x = const
 /// facing +x, and a square floor y = 0.
@@ -41,6 +44,36 @@ impl MirrorSetup {
             reflectance: 1.0,
             floor_half: 2.0,
         }
+    }
+
+    /// The setup of a loaded `mirror` or `mirror-schlick` scene: the geometry of SCENES.md
+    /// (checked against the scene's bounds) with the light's position and intensity read from
+    /// the scene.
+    pub fn from_scene(scene: &Scene, path: &Path) -> Result<MirrorSetup, CompareError> {
+        let fail = |message: String| CompareError::Scene {
+            path: path.to_path_buf(),
+            message,
+        };
+        let canonical = MirrorSetup::canonical();
+        let (lo, hi) = scene.bounds();
+        let want = (Vec3::new(-2.0, 0.0, -2.0), Vec3::new(2.0, 1.0, 2.0));
+        if (lo - want.0).abs().max_element() > 1e-4 || (hi - want.1).abs().max_element() > 1e-4 {
+            return Err(fail(format!(
+                "not the mirror scene of the closed form (its bounds are {lo} to {hi}, not {} to {})",
+                want.0, want.1
+            )));
+        }
+        let [light] = &scene.lights[..] else {
+            return Err(fail(format!(
+                "the closed form has one point light, the scene has {}",
+                scene.lights.len()
+            )));
+        };
+        Ok(MirrorSetup {
+            light: light.position,
+            intensity: light.intensity,
+            ..canonical
+        })
     }
 
     /// l': the light mirrored in the mirror's plane.
@@ -111,6 +144,12 @@ impl MirrorSetup {
         if !self.in_caustic(p) {
             return Vec3::ZERO;
         }
+        self.image_irradiance(p)
+    }
+
+    /// The irradiance the image source l' would give at the floor point `p` were the mirror
+    /// unbounded: `I (l'-p).y / |l'-p|^3` (for quadratures over the caustic's exact region).
+    pub fn image_irradiance(&self, p: Vec3) -> Vec3 {
         let d = self.image_source() - p;
         self.intensity * self.reflectance * (d.y / d.length().powi(3))
     }
@@ -119,16 +158,16 @@ impl MirrorSetup {
     /// x < light.x (the side the mirror is on), stored where they land on the floor after the
     /// mirror. Power normalisation of the contract: stored power = Phi * (fraction of the
     /// emission aimed at, 1/2) * P / n_light (= 1 here) * throughput, so that the renderer's
-    /// `power_scale` = 1/emitted gives watts.
-    pub fn photons(&self, emitted: u64, seed: u64) -> Vec<Photon> {
+    /// `power_scale` = 1/emitted gives watts. `uniform` gives the random numbers, uniform in
+    /// [0, 1) (three a photon), so the caller chooses the generator.
+    pub fn photons(&self, emitted: u64, mut uniform: impl FnMut() -> f32) -> Vec<Photon> {
         let phi = self.intensity * (4.0 * std::f32::consts::PI);
         let power = phi * 0.5 * self.reflectance;
-        let mut rng = Rng::new(seed, 0x6d69_7272_6f72);
         let mut out = Vec::new();
         for _ in 0..emitted {
             // Uniform direction on the hemisphere d.x < 0.
-            let u = rng.next_f32();
-            let v = rng.next_f32();
+            let u = uniform();
+            let v = uniform();
             let cos = 1.0 - u; // (0, 1]
             let sin = (1.0 - cos * cos).max(0.0).sqrt();
             let a = 2.0 * std::f32::consts::PI * v;
@@ -153,43 +192,33 @@ impl MirrorSetup {
             }
             // Dithered RGBE, as photon-trace stores them: every photon here has the same power,
             // so plain rounding would bias the whole caustic by up to 1/256.
-            out.push(Photon::new_dithered(p, power, -r, rng.next_f32()));
+            out.push(Photon::new_dithered(p, power, -r, uniform()));
         }
         out
     }
 }
 
-/// The error of a rendered caustic layer against the closed form.
-#[derive(Clone, Copy, Debug, Default, PartialEq, serde::Serialize)]
-pub struct CausticError {
-    /// Pixels compared.
-    pub pixels: usize,
-    /// sum(L) / sum(L_exact) - 1.
-    pub mean_relative_bias: f64,
-    /// mean((L - L_exact) / L_exact) per pixel.
-    pub mean_pixel_relative_error: f64,
-    /// sqrt(mean((L - L_exact)^2)) / mean(L_exact).
-    pub relative_rms: f64,
-    /// sqrt(mean(((L - L_exact) / L_exact)^2)): the per-pixel relative error, unweighted.
-    pub pixel_relative_rms: f64,
-    pub mean_exact: f64,
+/// The closed form as a reference image: the exact caustic radiance at each pixel's centre
+/// (zero where `mask` is false).
+#[derive(Clone, Debug, PartialEq)]
+pub struct ClosedFormReference {
+    pub values: Vec<f32>,
+    pub mask: Vec<bool>,
 }
 
-/// Compares the caustic layer `caustic` of a view (row-major, `camera.width` wide) with the
-/// closed form over the floor pixels at least `margin` pixels inside the caustic's edges (every
-/// pixel within `margin`, Chebyshev distance, must also see the lit floor at its centre) and
-/// at least `margin_m` metres from them on the floor (the estimate blurs an edge over its
-/// radius). The exact value is taken at each pixel's centre with the floor's BRDF.
-pub fn caustic_error(
+/// The closed form seen by `camera` (its width and height give the image), over the floor
+/// pixels at least `margin` pixels inside the caustic's edges (every pixel within `margin`,
+/// Chebyshev distance, must also see the lit floor at its centre) and at least `margin_m`
+/// metres from them on the floor (the estimate blurs an edge over its radius). The exact value
+/// is taken at each pixel's centre with the floor's BRDF.
+pub fn reference(
     scene: &Scene,
     camera: &Camera,
-    caustic: &[Vec3],
     setup: &MirrorSetup,
     margin: u32,
     margin_m: f32,
-) -> CausticError {
+) -> ClosedFormReference {
     let (w, h) = (camera.width as usize, camera.height as usize);
-    assert_eq!(caustic.len(), w * h);
     // Per pixel centre: the exact caustic radiance when it sees the lit floor directly.
     let exact: Vec<Option<f32>> = (0..w * h)
         .map(|i| {
@@ -207,16 +236,16 @@ pub fn caustic_error(
             let wo = -ray.direction;
             let wi = (setup.image_source() - p).normalize();
             let f = material.brdf(Vec3::Y, wo, wi, hit.color);
-            Some((f * setup.irradiance(p)).element_sum() / 3.0)
+            Some(channel_mean((f * setup.irradiance(p)).to_array()))
         })
         .collect();
     let m = margin as i64;
-    let mut n = 0usize;
-    let (mut sum_l, mut sum_e, mut sum_rel, mut sum_sq, mut sum_rel2) =
-        (0f64, 0f64, 0f64, 0f64, 0f64);
+    let mut values = vec![0.0; w * h];
+    let mut mask = vec![false; w * h];
     for y in 0..h as i64 {
         for x in 0..w as i64 {
-            let Some(e) = exact[y as usize * w + x as usize] else {
+            let i = y as usize * w + x as usize;
+            let Some(e) = exact[i] else {
                 continue;
             };
             let interior = (-m..=m).all(|dy| {
@@ -229,31 +258,38 @@ pub fn caustic_error(
                         && exact[ny as usize * w + nx as usize].is_some()
                 })
             });
-            if !interior || e <= 0.0 {
-                continue;
+            if interior && e > 0.0 {
+                values[i] = e;
+                mask[i] = true;
             }
-            let l = caustic[y as usize * w + x as usize].element_sum() as f64 / 3.0;
-            let e = e as f64;
-            n += 1;
-            sum_l += l;
-            sum_e += e;
-            sum_rel += (l - e) / e;
-            sum_sq += (l - e) * (l - e);
-            sum_rel2 += ((l - e) / e).powi(2);
         }
     }
-    if n == 0 {
-        return CausticError::default();
-    }
-    let mean_e = sum_e / n as f64;
-    CausticError {
-        pixels: n,
-        mean_relative_bias: sum_l / sum_e - 1.0,
-        mean_pixel_relative_error: sum_rel / n as f64,
-        relative_rms: (sum_sq / n as f64).sqrt() / mean_e,
-        pixel_relative_rms: (sum_rel2 / n as f64).sqrt(),
-        mean_exact: mean_e,
-    }
+    ClosedFormReference { values, mask }
+}
+
+/// The caustic layer `caustic` of a view (row-major, `camera.width` wide) against the closed
+/// form of [`reference`], with the metric of [`crate::compare`].
+pub fn caustic_error(
+    scene: &Scene,
+    camera: &Camera,
+    caustic: &[Vec3],
+    setup: &MirrorSetup,
+    margin: u32,
+    margin_m: f32,
+) -> Result<Comparison, CompareError> {
+    assert_eq!(
+        caustic.len(),
+        camera.width as usize * camera.height as usize
+    );
+    let r = reference(scene, camera, setup, margin, margin_m);
+    let l: Vec<f32> = caustic.iter().map(|c| channel_mean(c.to_array())).collect();
+    compare(
+        &l,
+        &r.values,
+        &r.mask,
+        camera.width as usize,
+        "the closed form",
+    )
 }
 
 #[cfg(test)]
@@ -291,7 +327,8 @@ mod tests {
     fn photon_density_matches_irradiance() {
         let s = MirrorSetup::canonical();
         let emitted = 2_000_000u64;
-        let ps = s.photons(emitted, 1);
+        let mut rng = caustic_render::sampling::Rng::new(1, 0x6d69_7272_6f72);
+        let ps = s.photons(emitted, || rng.next_f32());
         for c in [Vec3::new(-0.6, 0.0, 0.0), Vec3::new(0.2, 0.0, 0.5)] {
             let half = 0.1;
             let inside: Vec<&Photon> = ps
