@@ -34,8 +34,9 @@ enum Cmd {
         references: PathBuf,
         #[arg(long, default_value_t = 2)]
         threads: usize,
-        #[arg(long, default_value = "640x480")]
-        resolution: String,
+        /// Image size (default 640x480; 320x240 with --quick).
+        #[arg(long)]
+        resolution: Option<String>,
         /// Scenes (comma-separated) instead of mirror,mirror-schlick,ring,sphere.
         #[arg(long, value_delimiter = ',')]
         scenes: Option<Vec<String>>,
@@ -158,6 +159,8 @@ fn real_main() -> Result<()> {
             extra,
         } => {
             let t0 = Instant::now();
+            let resolution =
+                resolution.unwrap_or_else(|| if quick { "320x240" } else { "640x480" }.into());
             let stages = Stages::beside_this_program(threads)?;
             let quick_refs = outdir.join("references");
             let dirs = if quick {

@@ -29,8 +29,9 @@ use crate::stages::{Stages, show_count};
 
 /// The renderer's flags for references (the environment variable `REFERENCE_FLAGS` replaces
 /// them): a radius of about a pixel's footprint on the floors of `ring` and `sphere` at
-/// 640x480, and an N that is never reached, so the estimate is a fixed-radius one.
-pub const REFERENCE_RENDER_FLAGS: &str = "--nearest 20000 --max-radius 0.004 --spp 4";
+/// 640x480, and an N that is reached only in the focus of `sphere`, so the estimate is a
+/// fixed-radius one elsewhere; 16 samples a pixel for the pixel's average.
+pub const REFERENCE_RENDER_FLAGS: &str = "--nearest 20000 --max-radius 0.004 --spp 16";
 
 /// The flags in force: `REFERENCE_FLAGS` or the default.
 pub fn render_flags() -> Vec<String> {
@@ -318,8 +319,8 @@ pub fn make(
                     pixels: own.pixels,
                 });
             }
-            for si in 0..2 {
-                for (p, _) in &renders[mi][si] {
+            for seed_renders in &renders[mi] {
+                for (p, _) in seed_renders {
                     for cam in &cameras {
                         std::fs::remove_file(w.join(format!("{p}-{cam}.exr"))).ok();
                     }

@@ -233,7 +233,7 @@ pub fn parse_count(s: &str) -> Result<u64, String> {
         .trim()
         .parse()
         .map_err(|_| format!("{s:?} is not a number"))?;
-    if !(v.is_finite() && v >= 1.0 && v <= 1e12 && v.fract() == 0.0) {
+    if !((1.0..=1e12).contains(&v) && v.fract() == 0.0) {
         return Err(format!("{s:?} is not a count from 1 to 1e12"));
     }
     Ok(v as u64)

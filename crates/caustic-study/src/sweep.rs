@@ -291,18 +291,17 @@ pub fn sweep(stages: &Stages, cfg: &SweepConfig, log: &mut dyn FnMut(&str)) -> R
                 }
                 let mut prepared: Vec<Prepared> = Vec::new();
                 let mut own2 = 0.0;
-                let mut reference = String::new();
+                let mut names: Vec<String> = Vec::new();
                 for (vi, v) in r.views.iter().enumerate() {
                     let (req, own, name) = target.request(&v.output, &v.camera, vi)?;
                     prepared.push(prepare(&req)?);
                     own2 += own * own;
-                    reference = if r.views.len() > 1 {
-                        scene.clone()
-                    } else {
-                        name
-                    };
+                    if !names.contains(&name) {
+                        names.push(name);
+                    }
                     std::fs::remove_file(&v.output).ok();
                 }
+                let reference = names.join(" ");
                 // All views' pixels together (one metric over their union).
                 let c = Prepared::stack(&prepared).compare()?;
                 let seconds_render: f64 = r.views.iter().map(|v| v.seconds_render).sum();
