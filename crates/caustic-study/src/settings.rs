@@ -20,7 +20,6 @@ pub const SETTINGS: &[(&str, &str, bool)] = &[
     ("knn-500", "--nearest 500", false),
     ("knn-1000", "--nearest 1000", false),
     ("cone-100", "--nearest 100 --filter cone", false),
-    ("cone-500", "--nearest 500 --filter cone", false),
     ("knn-100-1spp", "--nearest 100 --spp 1", false),
 ];
 
