@@ -86,6 +86,21 @@ fn register_font() {
     });
 }
 
+/// Both axes are logarithmic: points are drawn at (log10 x, log10 y) on linear axes, whose
+/// evenly spaced ticks are labelled with the values (plotters' log axes label only decades).
+fn lg((x, y): (f64, f64)) -> (f64, f64) {
+    (x.log10(), y.log10())
+}
+
+/// A tick label with 2 significant digits.
+fn short(v: f64) -> String {
+    if v == 0.0 || !v.is_finite() {
+        return format!("{v}");
+    }
+    let digits = (1 - v.abs().log10().floor() as i32).max(0) as usize;
+    format!("{v:.digits$}")
+}
+
 fn range(v: impl Iterator<Item = f64>) -> (f64, f64) {
     let (lo, hi) = v
         .filter(|x| x.is_finite() && *x > 0.0)
@@ -130,12 +145,16 @@ pub fn plot(points: &[Point], path: &Path) -> Result<()> {
                 .margin(12)
                 .x_label_area_size(38)
                 .y_label_area_size(56)
-                .build_cartesian_2d((x0..x1).log_scale(), (y0..y1).log_scale())
+                .build_cartesian_2d(x0.log10()..x1.log10(), y0.log10()..y1.log10())
                 .map_err(|e| anyhow!("{e}"))?;
             chart
                 .configure_mesh()
                 .x_desc("seconds (trace + balance + render)")
                 .y_desc("rel_rmse")
+                .x_labels(8)
+                .y_labels(8)
+                .x_label_formatter(&|v| short(10f64.powf(*v)))
+                .y_label_formatter(&|v| short(10f64.powf(*v)))
                 .label_style(("sans-serif", 12))
                 .axis_desc_style(("sans-serif", 13))
                 .draw()
@@ -147,7 +166,7 @@ pub fn plot(points: &[Point], path: &Path) -> Result<()> {
             if own > 0.0 {
                 chart
                     .draw_series(LineSeries::new(
-                        [(x0, own), (x1, own)],
+                        [lg((x0, own)), lg((x1, own))],
                         RGBColor(150, 150, 150).stroke_width(2),
                     ))
                     .map_err(|e| anyhow!("{e}"))?
@@ -165,7 +184,7 @@ pub fn plot(points: &[Point], path: &Path) -> Result<()> {
                 let colour = Palette99::pick(k).to_rgba();
                 chart
                     .draw_series(LineSeries::new(
-                        sp.iter().map(|p| (p.seconds, p.rel_rmse)),
+                        sp.iter().map(|p| lg((p.seconds, p.rel_rmse))),
                         colour.stroke_width(2),
                     ))
                     .map_err(|e| anyhow!("{e}"))?
@@ -176,7 +195,7 @@ pub fn plot(points: &[Point], path: &Path) -> Result<()> {
                 chart
                     .draw_series(
                         sp.iter()
-                            .map(|p| Circle::new((p.seconds, p.rel_rmse), 3, colour.filled())),
+                            .map(|p| Circle::new(lg((p.seconds, p.rel_rmse)), 3, colour.filled())),
                     )
                     .map_err(|e| anyhow!("{e}"))?;
             }
@@ -184,7 +203,7 @@ pub fn plot(points: &[Point], path: &Path) -> Result<()> {
             let front: Vec<(f64, f64)> = pareto_front(&xy).into_iter().map(|i| xy[i]).collect();
             chart
                 .draw_series(DashedLineSeries::new(
-                    front.iter().copied(),
+                    front.iter().map(|&p| lg(p)),
                     6,
                     4,
                     BLACK.stroke_width(1),
@@ -196,12 +215,13 @@ pub fn plot(points: &[Point], path: &Path) -> Result<()> {
                 .draw_series(
                     front
                         .iter()
-                        .map(|&p| Circle::new(p, 6, BLACK.stroke_width(2))),
+                        .map(|&p| Circle::new(lg(p), 6, BLACK.stroke_width(2))),
                 )
                 .map_err(|e| anyhow!("{e}"))?;
             chart
                 .configure_series_labels()
-                .position(SeriesLabelPosition::UpperRight)
+                // Errors fall with time: the lower left is where the curves are not.
+                .position(SeriesLabelPosition::LowerLeft)
                 .label_font(("sans-serif", 11))
                 .background_style(WHITE.mix(0.85))
                 .border_style(BLACK)
