@@ -97,6 +97,7 @@ impl Accumulation {
                 .map(|(&d, &c)| d + c * inv)
                 .collect(),
             caustic,
+            receiver: direct.receiver.clone(),
         }
     }
 
@@ -136,6 +137,7 @@ mod tests {
             direct: vec![Vec3::ZERO; n],
             caustic: vec![Vec3::splat(c); n],
             specular: vec![Vec3::splat(spec); n],
+            receiver: vec![1.0; n],
         }
     }
 

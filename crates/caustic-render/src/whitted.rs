@@ -147,6 +147,8 @@ impl Whitted<'_> {
                 let (direct, caustic, photons) =
                     self.receiver(&hit, -ray.direction, footprint.as_ref(), terms, st);
                 out.photons += photons as u32;
+                // The eye ray's first hit (the `receiver` mask).
+                out.receiver |= path.depth == 0;
                 out.direct += path.throughput * direct;
                 out.caustic += path.throughput * caustic;
                 if path.bounced {

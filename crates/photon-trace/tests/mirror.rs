@@ -1,13 +1,15 @@
-//! The mirror scene's closed form (docs/scenes.md): the caustic on the floor is the light of the
-//! image source l' = (-1.5, 0.5, 0), E(p) = I (l' - p).y / |l' - p|^3 wherever the segment
-//! p -> l' crosses the mirror rectangle. The power stored on the floor must match the integral
-//! of E over that region within the Monte Carlo error, and every stored photon must point at l'.
-//! Both emissions (independent random numbers and the low-discrepancy sequence) are checked,
-//! the latter also over independent seeds, where its spread is measured against the random's.
+//! The mirror scene's closed form (docs/scenes.md, caustic_compare::closed_form): the caustic
+//! on the floor is the light of the image source l' = (-1.5, 0.5, 0), E(p) = I (l' - p).y /
+//! |l' - p|^3 wherever the segment p -> l' crosses the mirror rectangle. The power stored on the
+//! floor must match the integral of E over that region within the Monte Carlo error, and every
+//! stored photon must point at l'. Both emissions (independent random numbers and the
+//! low-discrepancy sequence) are checked, the latter also over independent seeds, where its
+//! spread is measured against the random's.
 
 use std::path::PathBuf;
 
-use glam::DVec3;
+use caustic_compare::closed_form::MirrorSetup;
+use glam::{DVec3, Vec3};
 use photon_map::Photon;
 use photon_trace::{Aiming, Emitter, Sequence, Shard, trace_batch};
 use scene::Scene;
@@ -16,25 +18,20 @@ fn scene_path(name: &str) -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR")).join(format!("../../scenes/{name}.gltf"))
 }
 
-const IMAGE_SOURCE: DVec3 = DVec3::new(-1.5, 0.5, 0.0);
-const INTENSITY: f64 = 1.0; // W/sr, white
-
-/// Whether the segment from floor point (x, 0, z) to l' crosses the mirror x = -1,
-/// y in [0, 1], z in [-1, 1].
-fn lit_by_mirror(x: f64, z: f64) -> bool {
-    if x <= -1.0 {
-        return false;
-    }
-    // Fraction of the way from p to l' at which x = -1.
-    let s = (x + 1.0) / (x + 1.5);
-    let y = 0.5 * s;
-    let zc = z * (1.0 - s);
-    (0.0..=1.0).contains(&y) && zc.abs() <= 1.0
+fn floor_point(x: f64, z: f64) -> Vec3 {
+    Vec3::new(x as f32, 0.0, z as f32)
 }
 
+/// Whether the segment from floor point (x, 0, z) to l' crosses the mirror.
+fn lit_by_mirror(x: f64, z: f64) -> bool {
+    MirrorSetup::canonical().in_caustic(floor_point(x, z))
+}
+
+/// E of the image source (the caller keeps to the lit region), one channel.
 fn irradiance(x: f64, z: f64) -> f64 {
-    let d = IMAGE_SOURCE - DVec3::new(x, 0.0, z);
-    INTENSITY * d.y / d.length().powi(3)
+    MirrorSetup::canonical()
+        .image_irradiance(floor_point(x, z))
+        .y as f64
 }
 
 /// Composite Simpson on [a, b] with n (even) intervals.
@@ -171,7 +168,8 @@ fn stored_directions_point_at_the_image_source() {
     // The 20-byte record's direction quantisation: at most 0.8 degrees (photon-map's bound).
     let bound = 0.8f64.to_radians() + 1e-4;
     for c in &caustics {
-        let to_image = (IMAGE_SOURCE - c.position.as_dvec3()).normalize();
+        let to_image = (MirrorSetup::canonical().image_source().as_dvec3() - c.position.as_dvec3())
+            .normalize();
         // Exact (before quantisation) ...
         let exact = c.incoming.as_dvec3().angle_between(to_image);
         assert!(exact < 1e-3, "incoming {} vs {to_image}", c.incoming);

@@ -13,7 +13,6 @@ use caustic_render::progressive::{Accumulation, disc_photons};
 use caustic_render::stats::{Counters, MapStats, RenderStats, ViewStats};
 use caustic_render::view::{Adaptive, Progress, ViewSettings, render_view};
 use caustic_render::whitted::{CausticMap, Terms, TraceSettings, Whitted};
-use glam::Vec3;
 use photon_map::{PhotonMap, TreeLayout};
 use scene::{Camera, Scene};
 
@@ -556,10 +555,10 @@ struct ViewState {
     stats: ViewStats,
 }
 
-/// The pixels where the camera sees a caustic receiver (its estimate's denominator).
+/// The pixels where the camera sees a caustic receiver (the `receiver.Y` mask): the
+/// predicted error's denominator, as the study's rel_rmse has it.
 fn receiver_pixels(image: &Layers) -> impl Iterator<Item = usize> + '_ {
-    (0..image.caustic.len())
-        .filter(|&i| image.caustic[i] != Vec3::ZERO || image.direct[i] != Vec3::ZERO)
+    (0..image.receiver.len()).filter(|&i| image.receiver[i] > 0.0)
 }
 
 /// One view to render and where its images go.
