@@ -65,12 +65,18 @@ impl Brdf<'_> {
 }
 
 impl<'a> CausticMap<'a> {
-    /// None for an empty map: then there is no caustic pass at all.
-    pub fn new(map: &'a PhotonMap, estimate: EstimateSettings) -> Option<CausticMap<'a>> {
+    /// None for an empty map: then there is no caustic pass at all. A search for more photons
+    /// than the map holds (`nearest` or `min_photons` above its size) is cut to one more than
+    /// it holds: it still never fills, so every estimate is the same, and its buffers no
+    /// larger than the map.
+    pub fn new(map: &'a PhotonMap, mut estimate: EstimateSettings) -> Option<CausticMap<'a>> {
         let (lo, hi) = map.bounds()?;
         if map.is_empty() {
             return None;
         }
+        let cap = map.len().saturating_add(1);
+        estimate.nearest = estimate.nearest.min(cap);
+        estimate.min_photons = estimate.min_photons.min(cap);
         let grow = Vec3::splat(estimate.max_radius);
         Some(CausticMap {
             map,

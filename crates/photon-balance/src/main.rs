@@ -138,7 +138,7 @@ fn run(args: Args) -> Result<()> {
         };
         write_json(path, &stats).with_context(|| {
             format!(
-                "the map was written, but not the statistics {}",
+                "the map is written and in place, but not the statistics {}",
                 path.display()
             )
         })?;

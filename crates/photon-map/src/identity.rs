@@ -40,34 +40,50 @@ fn hash_file(h: &mut Fnv, path: &Path) -> io::Result<()> {
 /// `data:` URIs are part of the JSON already). The path itself does not count, so a moved
 /// scene keeps its identity.
 pub fn scene_hash(path: &Path) -> io::Result<u64> {
+    let bytes = std::fs::read(path)
+        .map_err(|e| io::Error::new(e.kind(), format!("{}: {e}", path.display())))?;
+    scene_hash_of(path, &bytes)
+}
+
+/// [`scene_hash`] of a scene file already read (`bytes`, its contents; a pipe cannot be read
+/// twice); `path` gives the format (by its extension) and where external files lie.
+pub fn scene_hash_of(path: &Path, bytes: &[u8]) -> io::Result<u64> {
     let mut h = Fnv::new();
-    hash_file(&mut h, path)?;
+    h.write(&(bytes.len() as u64).to_le_bytes());
+    h.write(bytes);
     let is_gltf = path
         .extension()
         .is_some_and(|e| e.eq_ignore_ascii_case("gltf"));
     if is_gltf {
-        let text = std::fs::read(path)?;
-        let json: serde_json::Value = serde_json::from_slice(&text).map_err(|e| {
+        // Only the URIs are kept: the rest of the JSON (a million nodes, say) is skipped
+        // without being built.
+        #[derive(serde::Deserialize)]
+        struct Uris {
+            #[serde(default)]
+            buffers: Vec<Item>,
+            #[serde(default)]
+            images: Vec<Item>,
+        }
+        #[derive(serde::Deserialize)]
+        struct Item {
+            uri: Option<String>,
+        }
+        let json: Uris = serde_json::from_slice(bytes).map_err(|e| {
             io::Error::new(
                 io::ErrorKind::InvalidData,
                 format!("{}: not glTF JSON: {e}", path.display()),
             )
         })?;
         let dir = path.parent().unwrap_or(Path::new("."));
-        for list in ["buffers", "images"] {
-            let Some(items) = json.get(list).and_then(|v| v.as_array()) else {
+        for item in json.buffers.iter().chain(&json.images) {
+            let Some(uri) = &item.uri else {
                 continue;
             };
-            for item in items {
-                let Some(uri) = item.get("uri").and_then(|u| u.as_str()) else {
-                    continue;
-                };
-                if uri.starts_with("data:") {
-                    continue;
-                }
-                let decoded = percent_decode(uri);
-                hash_file(&mut h, &dir.join(decoded))?;
+            if uri.starts_with("data:") {
+                continue;
             }
+            let decoded = percent_decode(uri);
+            hash_file(&mut h, &dir.join(decoded))?;
         }
     }
     Ok(h.0)
@@ -114,8 +130,23 @@ mod tests {
         std::fs::write(dir.path().join("my data.bin"), [1u8, 2, 4]).unwrap();
         let b = scene_hash(&gltf).unwrap();
         assert_ne!(a, b);
+        let bytes = std::fs::read(&gltf).unwrap();
+        assert_eq!(scene_hash_of(&gltf, &bytes).unwrap(), b);
         std::fs::remove_file(dir.path().join("my data.bin")).unwrap();
         assert!(scene_hash(&gltf).is_err());
+    }
+
+    #[test]
+    fn a_known_file_keeps_its_identity() {
+        // The value maps written before the hash read the bytes once (FNV-1a of the length
+        // and the bytes): maps already traced still match their scenes.
+        let dir = tempfile::tempdir().unwrap();
+        let p = dir.path().join("a.glb");
+        std::fs::write(&p, b"glTF").unwrap();
+        let mut h = Fnv::new();
+        h.write(&4u64.to_le_bytes());
+        h.write(b"glTF");
+        assert_eq!(scene_hash(&p).unwrap(), h.0);
     }
 
     #[test]

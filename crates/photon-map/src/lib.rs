@@ -49,7 +49,7 @@ pub use format::{
     Contents, DEFAULT_BUCKET, FORMAT_VERSION, Header, MAGIC, MAX_CHUNK_RECORDS, StreamInfo,
     StreamReader, StreamWriter, Trailer, TreeLayout, read_stream, write_map,
 };
-pub use identity::scene_hash;
+pub use identity::{scene_hash, scene_hash_of};
 pub use map::PhotonMap;
 pub use merge::merge_headers;
 pub use nearest::{NearestPhotons, brute_force, dist2};

@@ -42,6 +42,29 @@ impl PhotonMap {
     /// searched exactly. Streams (unbalanced tracer output) are refused with a hint.
     pub fn open(path: &Path) -> Result<PhotonMap, MapError> {
         let what = format!("reading photon map {}", path.display());
+        // Checked before opening: opening a FIFO waits for a writer, and only a regular file
+        // can be memory-mapped.
+        let meta = std::fs::metadata(path).map_err(|e| MapError::io(&what, e))?;
+        if !meta.is_file() {
+            use std::os::unix::fs::FileTypeExt;
+            let t = meta.file_type();
+            let kind = if t.is_dir() {
+                "a directory"
+            } else if t.is_fifo() {
+                "a pipe"
+            } else if t.is_char_device() || t.is_block_device() {
+                "a device"
+            } else {
+                "not a regular file"
+            };
+            return Err(MapError::invalid(
+                &what,
+                format!(
+                    "is {kind}, not a photon map file (a map is memory-mapped, so it must be a \
+                     regular file: write it with photon-balance -o FILE)"
+                ),
+            ));
+        }
         let file = File::open(path).map_err(|e| MapError::io(&what, e))?;
         // SAFETY: the map is read-only; as with any mmap, a concurrent truncation of the file
         // by another process is outside what we can defend against (photon-balance replaces

@@ -65,12 +65,15 @@ fn real_main() -> Result<()> {
     if args.output.is_none() {
         refuse_terminal("photon stream")?;
     }
-    let scene = scene::Scene::load(&args.scene)?;
+    // Read once: a pipe gives both the scene and its identity.
+    let source = scene::SceneSource::read(&args.scene)?;
+    let scene = scene::Scene::from_source(&source)?;
     for w in scene.warnings() {
         warn(TOOL, w);
     }
-    let hash = photon_map::scene_hash(&args.scene)
+    let hash = photon_map::scene_hash_of(&args.scene, &source.bytes)
         .with_context(|| format!("reading {}", args.scene.display()))?;
+    drop(source);
     let opts = Options {
         photons: args.photons,
         seed: args.seed,
@@ -115,7 +118,7 @@ fn real_main() -> Result<()> {
     if let Some(path) = &args.stats {
         write_json(path, &stats).with_context(|| {
             format!(
-                "the photons were written, but not the statistics {}",
+                "the photons are written and in place, but not the statistics {}",
                 path.display()
             )
         })?;

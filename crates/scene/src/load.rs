@@ -2,7 +2,7 @@
 //! perspective cameras, KHR_lights_punctual point and spot lights, and the materials mapped as
 //! SCENES.md says.
 
-use std::collections::{BTreeMap, BTreeSet};
+use std::collections::BTreeMap;
 use std::path::Path;
 use std::sync::Arc;
 
@@ -14,6 +14,7 @@ use crate::camera::DEFAULT_WIDTH;
 use crate::geometry::{self, Rejected, TriangleDesc};
 use crate::light::LUMENS_PER_WATT;
 use crate::material::{MaterialDesc, map_material};
+use crate::source::{MAX_FILE_BYTES, SceneSource, check_external};
 use crate::texture::{self, Filter, Sampler, Texture, Wrap};
 use crate::{Camera, Light, LightKind, Scene, SceneError};
 
@@ -37,10 +38,22 @@ impl Warnings {
     }
 }
 
+/// The most triangles a scene may hold after instancing (each mesh counted once per node that
+/// uses it), checked before any is built: a few kilobytes of glTF can instance a mesh a
+/// million times. About 600 bytes a triangle while the scene is built.
+pub const MAX_TRIANGLES: u64 = 1 << 26;
+
+/// The most texels all decoded base-colour images may hold together (12 bytes each at most).
+pub const MAX_TEXELS: u64 = 1 << 27;
+
 pub fn load(path: &Path) -> Result<Scene, SceneError> {
+    load_source(&SceneSource::read(path)?)
+}
+
+pub fn load_source(source: &SceneSource) -> Result<Scene, SceneError> {
+    let path = source.path.as_path();
     let err = |m: String| SceneError::new(path, m);
-    let bytes = std::fs::read(path).map_err(|e| err(format!("cannot read: {e}")))?;
-    let gltf = gltf::Gltf::from_slice_without_validation(&bytes)
+    let gltf = gltf::Gltf::from_slice_without_validation(&source.bytes)
         .map_err(|e| err(format!("not a valid glTF file: {e}")))?;
     let root = gltf.document.as_json();
     for ext in &root.extensions_required {
@@ -76,6 +89,13 @@ pub fn load(path: &Path) -> Result<Scene, SceneError> {
         return Err(err(format!("invalid glTF: {first}")));
     }
     let base = path.parent().unwrap_or(Path::new("."));
+    // Checked here because gltf reads every file it is given to the end (a device never ends)
+    // and unwraps the percent-decoding of the name (images: in `decode_image`).
+    for (i, b) in root.buffers.iter().enumerate() {
+        if let Some(uri) = &b.uri {
+            check_external(base, uri, &format!("buffer {i}")).map_err(&err)?;
+        }
+    }
     let buffers = gltf::import_buffers(&gltf.document, Some(base), gltf.blob.clone())
         .map_err(|e| err(format!("buffer: {}", buffer_error(&e))))?;
     let doc = &gltf.document;
@@ -126,23 +146,34 @@ pub fn load(path: &Path) -> Result<Scene, SceneError> {
         .or_else(|| doc.scenes().next())
         .ok_or_else(|| err("no scene, so no triangles".into()))?;
 
+    let instanced = count_triangles(doc, &scene).map_err(&err)?;
+    if instanced > MAX_TRIANGLES {
+        return Err(err(format!(
+            "{instanced} triangles once every mesh is placed by its nodes, more than the limit \
+             of {MAX_TRIANGLES}"
+        )));
+    }
+
     let any_texture = textures.iter().any(Option::is_some);
     let mut triangles = Vec::new();
     let mut uvs = Vec::new();
     let mut cameras = Vec::new();
     let mut lights = Vec::new();
     let mut object = 0u32;
-    let mut seen = BTreeSet::new();
     let mut stack: Vec<(gltf::Node, Mat4)> = scene.nodes().map(|n| (n, Mat4::IDENTITY)).collect();
     stack.reverse();
     while let Some((node, parent)) = stack.pop() {
-        if !seen.insert(node.index()) {
-            return Err(err(format!(
-                "node {} is reached twice (a cycle or a shared node)",
-                node.index()
-            )));
-        }
+        let node_err = |m: String| match node.name() {
+            Some(n) => err(format!("node {} ({n}): {m}", node.index())),
+            None => err(format!("node {}: {m}", node.index())),
+        };
+        check_transform(&node.transform()).map_err(node_err)?;
         let world = parent * Mat4::from_cols_array_2d(&node.transform().matrix());
+        if !world.is_finite() {
+            return Err(node_err(
+                "its world transform (its ancestors' times its own) overflows to infinity".into(),
+            ));
+        }
         let node_name = node.name().map(str::to_string);
         if let Some(mesh) = node.mesh() {
             for prim in mesh.primitives() {
@@ -183,24 +214,25 @@ pub fn load(path: &Path) -> Result<Scene, SceneError> {
                 triangles.extend(added);
             }
         }
-        if let Some(cam) = node.camera() {
-            match read_camera(&cam, world, node_name.clone(), cameras.len()) {
-                Ok(c) => cameras.push(c),
-                Err(w) => warnings.push(w),
-            }
+        if let Some(cam) = node.camera()
+            && let Some(c) =
+                read_camera(&cam, world, node_name.clone(), cameras.len(), &mut warnings)
+                    .map_err(&err)?
+        {
+            cameras.push(c);
         }
-        if let Some(light) = node.light() {
-            match read_light(
+        if let Some(light) = node.light()
+            && let Some(l) = read_light(
                 root,
                 &light,
                 world,
                 node_name.clone(),
                 lights.len(),
                 &mut warnings,
-            ) {
-                Ok(l) => lights.push(l),
-                Err(w) => warnings.push(w),
-            }
+            )
+            .map_err(&err)?
+        {
+            lights.push(l);
         }
         let mut children: Vec<_> = node.children().map(|c| (c, world)).collect();
         children.reverse();
@@ -540,6 +572,17 @@ fn base_color_texture(
         Some(i) => i.clone(),
         None => {
             let i = Arc::new(decode_image(root, &img, base, buffers)?);
+            let texels: u64 = images
+                .values()
+                .chain([&i])
+                .map(|i| i.width() as u64 * i.height() as u64)
+                .sum();
+            if texels > MAX_TEXELS {
+                return Err(format!(
+                    "the scene's images hold {texels} texels together, more than the limit of \
+                     {MAX_TEXELS}"
+                ));
+            }
             images.insert(img.index(), i.clone());
             i
         }
@@ -578,6 +621,7 @@ fn decode_image(
     }
     match img.source() {
         gltf::image::Source::Uri { uri, .. } => {
+            check_external(base, uri, &label)?;
             if !uri.starts_with("data:") {
                 label += &format!(" file {}", base.join(uri).display());
             }
@@ -634,6 +678,15 @@ fn check_accessor(
     if acc.count() == 0 {
         return Err(format!("{what} accessor has no elements"));
     }
+    // A sparse accessor without a buffer view is read as `count` zeros, so its size is not
+    // bounded by any buffer.
+    if (acc.count() as u64).saturating_mul(acc.size() as u64) > MAX_FILE_BYTES {
+        return Err(format!(
+            "{what} accessor of {} elements is larger than the limit of {} MiB",
+            acc.count(),
+            MAX_FILE_BYTES >> 20
+        ));
+    }
     if acc.view().is_none() && acc.sparse().is_none() {
         return Err(format!("{what} accessor has no buffer view"));
     }
@@ -655,19 +708,32 @@ fn extras_object(x: &gltf::json::Extras) -> Option<serde_json::Map<String, serde
     }
 }
 
+/// The camera, None (with a warning) for a kind not rendered; an error for a degenerate one
+/// (rendering it would give a black image and no hint why).
 fn read_camera(
     cam: &gltf::Camera,
     world: Mat4,
     node_name: Option<String>,
     index: usize,
-) -> Result<Camera, String> {
-    let gltf::camera::Projection::Perspective(p) = cam.projection() else {
-        return Err("orthographic cameras ignored".into());
-    };
-    let (_, rotation, position) = world.to_scale_rotation_translation();
+    warnings: &mut Warnings,
+) -> Result<Option<Camera>, String> {
     let name = node_name
         .or_else(|| cam.name().map(str::to_string))
         .unwrap_or_else(|| format!("camera{index}"));
+    let gltf::camera::Projection::Perspective(p) = cam.projection() else {
+        warnings.push("orthographic cameras ignored".into());
+        return Ok(None);
+    };
+    if !is_regular(Mat3::from_mat4(world)) {
+        return Err(format!(
+            "camera {name}: its node transform is degenerate (a scale of 0 or a singular \
+             matrix): the camera has no orientation"
+        ));
+    }
+    let (_, rotation, position) = world.to_scale_rotation_translation();
+    if !(rotation.is_finite() && position.is_finite()) {
+        return Err(format!("camera {name}: its node transform is not finite"));
+    }
     let aspect = p
         .aspect_ratio()
         .filter(|a| a.is_finite() && *a > 0.0)
@@ -685,17 +751,105 @@ fn read_camera(
         }
     }
     let yfov = p.yfov();
-    if !(yfov.is_finite() && yfov > 0.0 && yfov < std::f32::consts::PI && position.is_finite()) {
-        return Err(format!("camera {name} ignored: bad yfov or transform"));
+    if !(yfov.is_finite() && yfov > 0.0 && yfov < std::f32::consts::PI) {
+        return Err(format!(
+            "camera {name}: yfov {yfov} is not an angle between 0 and pi radians"
+        ));
     }
-    Ok(Camera {
+    Ok(Some(Camera {
         name,
         position,
         rotation: rotation.normalize(),
         yfov,
         width,
         height,
-    })
+    }))
+}
+
+/// Whether a linear map keeps three dimensions: finite, no zero column, and not nearly
+/// singular relative to its columns' lengths (a camera or spot under a scale of 0 has no
+/// direction).
+fn is_regular(m: Mat3) -> bool {
+    let lengths = m.x_axis.length() * m.y_axis.length() * m.z_axis.length();
+    let det = m.determinant();
+    m.is_finite() && lengths.is_finite() && lengths > 0.0 && det.abs() > 1e-6 * lengths
+}
+
+/// A node's own transform, as glTF requires it: finite, with a unit rotation quaternion
+/// (gltf turns [0, 0, 0, 0] into the identity without a word).
+fn check_transform(t: &gltf::scene::Transform) -> Result<(), String> {
+    let finite = |v: &[f32]| v.iter().all(|x| x.is_finite());
+    match t {
+        gltf::scene::Transform::Matrix { matrix } => {
+            if !matrix.iter().all(|c| finite(c)) {
+                return Err("its matrix has NaN or infinite entries".into());
+            }
+        }
+        gltf::scene::Transform::Decomposed {
+            translation,
+            rotation,
+            scale,
+        } => {
+            if !finite(translation) {
+                return Err(format!("translation {translation:?} is not finite"));
+            }
+            if !finite(scale) {
+                return Err(format!("scale {scale:?} is not finite"));
+            }
+            let length = rotation
+                .iter()
+                .map(|&x| x as f64 * x as f64)
+                .sum::<f64>()
+                .sqrt();
+            if !(length.is_finite() && (length - 1.0).abs() <= 1e-3) {
+                return Err(format!(
+                    "rotation {rotation:?} is not a unit quaternion (its length is {length:.6})"
+                ));
+            }
+        }
+    }
+    Ok(())
+}
+
+/// The triangles of the default scene once every mesh is placed by its nodes, counted from the
+/// accessors without reading them; an error for a node reached twice (a cycle or a shared
+/// node), so the walk that builds the scene ends.
+fn count_triangles(doc: &gltf::Document, scene: &gltf::Scene) -> Result<u64, String> {
+    use gltf::mesh::Mode;
+    let per_mesh: Vec<u64> = doc
+        .meshes()
+        .map(|m| {
+            m.primitives()
+                .map(|p| {
+                    let vertices = match p.indices() {
+                        Some(a) => a.count(),
+                        None => p.get(&gltf::Semantic::Positions).map_or(0, |a| a.count()),
+                    } as u64;
+                    match p.mode() {
+                        Mode::Triangles => vertices / 3,
+                        Mode::TriangleStrip | Mode::TriangleFan => vertices.saturating_sub(2),
+                        _ => 0,
+                    }
+                })
+                .sum()
+        })
+        .collect();
+    let mut seen = vec![false; doc.nodes().len()];
+    let mut stack: Vec<gltf::Node> = scene.nodes().collect();
+    let mut total = 0u64;
+    while let Some(node) = stack.pop() {
+        let i = node.index();
+        if std::mem::replace(&mut seen[i], true) {
+            return Err(format!(
+                "node {i} is reached twice (a cycle or a shared node)"
+            ));
+        }
+        if let Some(m) = node.mesh() {
+            total = total.saturating_add(per_mesh[m.index()]);
+        }
+        stack.extend(node.children());
+    }
+    Ok(total)
 }
 
 fn read_light(
@@ -705,22 +859,38 @@ fn read_light(
     node_name: Option<String>,
     index: usize,
     warnings: &mut Warnings,
-) -> Result<Light, String> {
+) -> Result<Option<Light>, String> {
     use gltf::json::extensions::scene::khr_lights_punctual as k;
     let name = node_name
         .or_else(|| light.name().map(str::to_string))
         .unwrap_or_else(|| format!("light{index}"));
-    let json = root
+    // Lights of kinds not rendered are left out with a warning; a degenerate one is an error.
+    let ignore = |warnings: &mut Warnings, w: String| {
+        warnings.push(w);
+        Ok(None)
+    };
+    let Some(json) = root
         .extensions
         .as_ref()
         .and_then(|e| e.khr_lights_punctual.as_ref())
         .and_then(|l| l.lights.get(light.index()))
-        .ok_or_else(|| format!("light {name} ignored: not in KHR_lights_punctual"))?;
+    else {
+        return ignore(
+            warnings,
+            format!("light {name} ignored: not in KHR_lights_punctual"),
+        );
+    };
     let intensity = Vec3::from(light.color()) * light.intensity() / LUMENS_PER_WATT;
     if !intensity.is_finite() || intensity.min_element() < 0.0 {
-        return Err(format!("light {name} ignored: bad intensity or colour"));
+        return ignore(
+            warnings,
+            format!("light {name} ignored: bad intensity or colour"),
+        );
     }
     let position = world.transform_point3(Vec3::ZERO);
+    if !position.is_finite() {
+        return Err(format!("light {name}: its node transform is not finite"));
+    }
     if light.range().is_some() {
         warnings
             .push("light range ignored (point lights fall off as 1/r^2 without a cut-off)".into());
@@ -728,12 +898,21 @@ fn read_light(
     let kind = match (json.type_, json.spot.as_ref()) {
         (gltf::json::validation::Checked::Valid(k::Type::Point), _) => LightKind::Point,
         (gltf::json::validation::Checked::Valid(k::Type::Spot), Some(s)) => {
-            let direction = world.transform_vector3(-Vec3::Z).normalize_or_zero();
-            if direction == Vec3::ZERO {
-                return Err(format!("light {name} ignored: degenerate transform"));
+            if !is_regular(Mat3::from_mat4(world)) {
+                return Err(format!(
+                    "light {name}: its node transform is degenerate (a scale of 0 or a \
+                     singular matrix): the spot has no direction"
+                ));
             }
-            let outer = s.outer_cone_angle.clamp(0.0, std::f32::consts::FRAC_PI_2);
-            let inner = s.inner_cone_angle.clamp(0.0, outer);
+            let direction = world.transform_vector3(-Vec3::Z).normalize_or_zero();
+            let (inner, outer) = (s.inner_cone_angle, s.outer_cone_angle);
+            let half_pi = std::f32::consts::FRAC_PI_2;
+            if !(inner >= 0.0 && inner <= outer && outer > 0.0 && outer <= half_pi) {
+                return Err(format!(
+                    "light {name}: spot cone angles innerConeAngle {inner} and outerConeAngle \
+                     {outer} must satisfy 0 <= inner <= outer <= pi/2, outer > 0"
+                ));
+            }
             LightKind::Spot {
                 direction,
                 cos_inner: inner.cos(),
@@ -741,21 +920,22 @@ fn read_light(
             }
         }
         (gltf::json::validation::Checked::Valid(k::Type::Directional), _) => {
-            return Err("directional lights ignored (only point and spot lights)".into());
+            return ignore(
+                warnings,
+                "directional lights ignored (only point and spot lights)".into(),
+            );
         }
         _ => {
-            return Err(format!(
-                "light {name} ignored: unknown type or spot without its cone"
-            ));
+            return ignore(
+                warnings,
+                format!("light {name} ignored: unknown type or spot without its cone"),
+            );
         }
     };
-    if !position.is_finite() {
-        return Err(format!("light {name} ignored: bad transform"));
-    }
-    Ok(Light {
+    Ok(Some(Light {
         name,
         position,
         intensity,
         kind,
-    })
+    }))
 }

@@ -98,12 +98,20 @@ pub fn map_material(d: &MaterialDesc) -> Result<(Material, Vec<String>), String>
             ));
         }
         let absorption = match d.attenuation {
-            Some((color, dist)) if dist.is_finite() && dist > 0.0 => {
+            // glTF's default: no absorption.
+            Some((_, dist)) if dist == f32::INFINITY => Vec3::ZERO,
+            Some((color, dist)) if dist > 0.0 && color.is_finite() => {
                 // A zero channel would be infinite absorption; 1e-6 is opaque enough.
                 let c = color.clamp(Vec3::splat(1e-6), Vec3::ONE);
                 Vec3::new(-c.x.ln(), -c.y.ln(), -c.z.ln()) / dist
             }
-            _ => Vec3::ZERO,
+            Some((color, dist)) => {
+                return Err(format!(
+                    "KHR_materials_volume attenuationDistance {dist} (colour {color}) is not a \
+                     positive distance with a finite colour"
+                ));
+            }
+            None => Vec3::ZERO,
         };
         let priority = d
             .priority

@@ -100,6 +100,12 @@ impl Scene {
         crate::load::load(path)
     }
 
+    /// Loads a glTF 2.0 scene from its file's bytes, read once by [`SceneSource::read`] (so
+    /// a pipe serves both the scene and its identity).
+    pub fn from_source(source: &crate::SceneSource) -> Result<Scene, SceneError> {
+        crate::load::load_source(source)
+    }
+
     /// A scene from world-space triangles (tests, benchmarks, generated geometry). Triangles
     /// with non-finite coordinates are an error, degenerate ones are dropped and counted.
     pub fn from_triangles(

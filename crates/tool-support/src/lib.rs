@@ -23,7 +23,7 @@ mod stats;
 mod terminal;
 
 pub use exit::{finish, is_broken_pipe, warn};
-pub use memory::peak_rss_bytes;
+pub use memory::{available_memory_bytes, peak_rss_bytes};
 pub use output::{Output, check_distinct, write_atomically};
 pub use stats::write_json;
 pub use terminal::refuse_terminal;

@@ -2,9 +2,10 @@
 
 use std::path::PathBuf;
 
+mod limits;
 mod run;
 
-use anyhow::{Context, Result, bail};
+use anyhow::{Context, Result};
 use caustic_render::estimate::{Filter, Kernel};
 use caustic_render::view::Adaptive;
 use caustic_render::whitted::TraceSettings;
@@ -189,9 +190,7 @@ fn main() -> std::process::ExitCode {
 fn real_main() -> Result<()> {
     let cli = Cli::parse();
     if let Some(n) = cli.threads {
-        if n == 0 {
-            bail!("--threads must be at least 1");
-        }
+        limits::check_threads(n)?;
         rayon::ThreadPoolBuilder::new()
             .num_threads(n)
             .build_global()?;
@@ -229,7 +228,7 @@ fn real_main() -> Result<()> {
     if let Some(path) = &cli.stats {
         tool_support::write_json(path, &stats).with_context(|| {
             format!(
-                "the images were written, but not the statistics {}",
+                "the images are written and in place, but not the statistics {}",
                 path.display()
             )
         })?;

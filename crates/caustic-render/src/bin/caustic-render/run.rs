@@ -109,13 +109,15 @@ pub struct Loaded {
 /// (refused unless `force`).
 pub fn load(scene_path: &Path, map_path: &Path, force: bool) -> Result<Loaded> {
     let t = Instant::now();
-    let scene = Scene::load(scene_path)?;
+    // Read once: a pipe gives both the scene and its identity.
+    let source = scene::SceneSource::read(scene_path)?;
+    let scene = Scene::from_source(&source)?;
     let seconds_load_scene = t.elapsed().as_secs_f64();
     let t = Instant::now();
-    let map =
-        PhotonMap::open(map_path).map_err(|e| anyhow::anyhow!("{}: {e}", map_path.display()))?;
+    // The error names the file already.
+    let map = PhotonMap::open(map_path)?;
     let seconds_load_map = t.elapsed().as_secs_f64();
-    let hash = photon_map::scene_hash(scene_path).with_context(|| {
+    let hash = photon_map::scene_hash_of(scene_path, &source.bytes).with_context(|| {
         format!(
             "{}: cannot read the scene to identify it",
             scene_path.display()
@@ -224,6 +226,7 @@ pub fn max_radius(scene: &Scene, given: Option<f32>) -> f32 {
 
 /// Runs the renderer; `log` receives the lines meant for stderr.
 pub fn run(opts: &Options, mut log: impl FnMut(&str)) -> Result<RenderStats> {
+    crate::limits::check_flags(opts)?;
     if opts.spp == 0 {
         bail!("--spp must be at least 1");
     }
@@ -250,6 +253,7 @@ pub fn run(opts: &Options, mut log: impl FnMut(&str)) -> Result<RenderStats> {
         bail!("the cone filter's k must be at least 1, not {k}");
     }
     let loaded = load(&opts.scene, &opts.map, opts.force)?;
+    crate::limits::check_views(opts, &loaded.scene)?;
     for w in loaded.scene.warnings() {
         log(&format!("warning: {}: {w}", opts.scene.display()));
     }
