@@ -136,12 +136,8 @@ fn run(args: Args) -> Result<()> {
             peak_rss_bytes: rss,
             bytes_per_photon: built.bytes_per_photon(),
         };
-        write_json(path, &stats).with_context(|| {
-            format!(
-                "the map is written and in place, but not the statistics {}",
-                path.display()
-            )
-        })?;
+        write_json(path, &stats)
+            .context("the map is written and in place, but not the statistics")?;
     }
     Ok(())
 }

@@ -116,12 +116,8 @@ fn real_main() -> Result<()> {
     stats.peak_rss_bytes = tool_support::peak_rss_bytes();
     eprintln!("{}", stats.summary());
     if let Some(path) = &args.stats {
-        write_json(path, &stats).with_context(|| {
-            format!(
-                "the photons are written and in place, but not the statistics {}",
-                path.display()
-            )
-        })?;
+        write_json(path, &stats)
+            .context("the photons are written and in place, but not the statistics")?;
     }
     Ok(())
 }

@@ -114,6 +114,9 @@ impl Output {
             h.write_u32(attempt);
             h.write_u32(std::process::id());
             let temp = dir.join(format!(".{stem}.{:016x}.tmp", h.finish()));
+            // Registered before it exists, so no signal can come between its creation and its
+            // registration and leave it behind.
+            signals::remove_on_signal(&temp);
             match OpenOptions::new()
                 .write(true)
                 .create_new(true)
@@ -121,15 +124,17 @@ impl Output {
                 .open(&temp)
             {
                 Ok(file) => {
-                    signals::remove_on_signal(&temp);
                     return Ok(Output {
                         name: path.to_path_buf(),
                         writer: Some(BufWriter::with_capacity(1 << 20, file)),
                         replace: Some((temp, dest)),
                     });
                 }
-                Err(e) if e.kind() == io::ErrorKind::AlreadyExists && attempt < 100 => continue,
                 Err(e) => {
+                    signals::forget(&temp);
+                    if e.kind() == io::ErrorKind::AlreadyExists && attempt < 100 {
+                        continue;
+                    }
                     return Err(context(path, "cannot create a temporary file beside it")(e));
                 }
             }
@@ -172,15 +177,19 @@ impl Output {
     }
 }
 
+/// Every write error names the file (`out.pm: writing: No space left on device`).
 impl Write for Output {
     fn write(&mut self, buf: &[u8]) -> io::Result<usize> {
-        self.writer.as_mut().expect("not committed").write(buf)
+        let w = self.writer.as_mut().expect("not committed");
+        w.write(buf).map_err(context(&self.name, "writing"))
     }
     fn write_all(&mut self, buf: &[u8]) -> io::Result<()> {
-        self.writer.as_mut().expect("not committed").write_all(buf)
+        let w = self.writer.as_mut().expect("not committed");
+        w.write_all(buf).map_err(context(&self.name, "writing"))
     }
     fn flush(&mut self) -> io::Result<()> {
-        self.writer.as_mut().expect("not committed").flush()
+        let w = self.writer.as_mut().expect("not committed");
+        w.flush().map_err(context(&self.name, "writing"))
     }
 }
 
@@ -337,7 +346,8 @@ mod tests {
         }
         let e = write_atomically(&full, |w| w.write_all(&vec![7u8; 3 << 20])).unwrap_err();
         assert!(
-            e.raw_os_error() == Some(28) || e.to_string().contains("No space"),
+            e.to_string()
+                .contains("full: writing: No space left on device"),
             "{e}"
         );
         assert!(fs::metadata(&full).unwrap().file_type().is_char_device());

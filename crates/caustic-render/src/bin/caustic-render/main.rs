@@ -226,12 +226,8 @@ fn real_main() -> Result<()> {
     opts.stats = cli.stats.clone();
     let stats = run(&opts, |line| eprintln!("{TOOL}: {line}"))?;
     if let Some(path) = &cli.stats {
-        tool_support::write_json(path, &stats).with_context(|| {
-            format!(
-                "the images are written and in place, but not the statistics {}",
-                path.display()
-            )
-        })?;
+        tool_support::write_json(path, &stats)
+            .context("the images are written and in place, but not the statistics")?;
     }
     Ok(())
 }
