@@ -1032,6 +1032,17 @@ fn class_9_maps_statistics_directories_and_a_million_nodes() {
         assert!(!f.path("no").exists(), "{name} created the directory");
     }
 
+    // An index accessor claiming 2^26 + 1 triangles over a 216-byte buffer: refused by its
+    // count, before anything is read or built.
+    let claims = f.variant("claims.gltf", |j| {
+        j["accessors"][5]["count"] = json!(3 * ((1u64 << 26) + 1));
+    });
+    let o = run(tool("photon-trace")
+        .arg(&claims)
+        .arg("-o")
+        .arg(f.path("never.pms")));
+    assert_refused(&o, &["claims.gltf", "more than the limit of 67108864"]);
+
     // A chain of a million nodes (22 MB of glTF) once peaked at 856 MB, most of it a second,
     // generic parse of the JSON to find the files to identify the scene by.
     let mut json: Value = serde_json::from_slice(&fs::read(f.scene()).unwrap()).unwrap();
