@@ -2,6 +2,7 @@
 
 use std::path::PathBuf;
 
+mod limits;
 mod run;
 
 use anyhow::{Context, Result, bail};
@@ -205,9 +206,7 @@ fn main() -> std::process::ExitCode {
 fn real_main() -> Result<()> {
     let cli = Cli::parse();
     if let Some(n) = cli.threads {
-        if n == 0 {
-            bail!("--threads must be at least 1");
-        }
+        limits::check_threads(n)?;
         rayon::ThreadPoolBuilder::new()
             .num_threads(n)
             .build_global()?;
@@ -250,12 +249,8 @@ fn real_main() -> Result<()> {
     opts.stats = cli.stats.clone();
     let stats = run(&opts, |line| eprintln!("{TOOL}: {line}"))?;
     if let Some(path) = &cli.stats {
-        tool_support::write_json(path, &stats).with_context(|| {
-            format!(
-                "the images were written, but not the statistics {}",
-                path.display()
-            )
-        })?;
+        tool_support::write_json(path, &stats)
+            .context("the images are written and in place, but not the statistics")?;
     }
     Ok(())
 }

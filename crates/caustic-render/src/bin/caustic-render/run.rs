@@ -110,10 +110,8 @@ impl Options {
 /// Opens a map and checks that it was traced from the scene whose hash is `scene_hash`
 /// (refused unless `force`).
 fn open_map(path: &Path, scene: &Path, scene_hash: u64, force: bool) -> Result<PhotonMap> {
-    if path.is_dir() {
-        bail!("{}: is a directory, not a photon map", path.display());
-    }
-    let map = PhotonMap::open(path).map_err(|e| anyhow::anyhow!("{}: {e}", path.display()))?;
+    // The error names the file already (and says what a directory or a pipe is not).
+    let map = PhotonMap::open(path)?;
     let map_hash = map.header().scene_hash;
     if map_hash != scene_hash && !force {
         bail!(
@@ -271,6 +269,7 @@ pub fn max_radius(scene: &Scene, given: Option<f32>) -> f32 {
 
 /// Runs the renderer; `log` receives the lines meant for stderr.
 pub fn run(opts: &Options, mut log: impl FnMut(&str)) -> Result<RenderStats> {
+    crate::limits::check_flags(opts)?;
     if opts.spp == 0 {
         bail!("--spp must be at least 1");
     }
@@ -297,12 +296,15 @@ pub fn run(opts: &Options, mut log: impl FnMut(&str)) -> Result<RenderStats> {
         bail!("the cone filter's k must be at least 1, not {k}");
     }
     let t = Instant::now();
-    let scene = Scene::load(&opts.scene)?;
+    // Read once: a pipe gives both the scene and its identity.
+    let source = scene::SceneSource::read(&opts.scene)?;
+    let scene = Scene::from_source(&source)?;
     let seconds_load_scene = t.elapsed().as_secs_f64();
+    crate::limits::check_views(opts, &scene)?;
     for w in scene.warnings() {
         log(&format!("warning: {}: {w}", opts.scene.display()));
     }
-    let scene_hash = photon_map::scene_hash(&opts.scene).with_context(|| {
+    let scene_hash = photon_map::scene_hash_of(&opts.scene, &source.bytes).with_context(|| {
         format!(
             "{}: cannot read the scene to identify it",
             opts.scene.display()
