@@ -70,7 +70,7 @@ pub fn row(
     let stream = work.join("p.pms");
     let map = work.join("p.pm");
     let unbalanced = work.join("p-unbalanced.pm");
-    let t = stages.trace(scene, photons, 1, &stream, &work.join("t.json"))?;
+    let t = stages.trace(scene, photons, 1, &[], &stream, &work.join("t.json"))?;
     let b = stages.balance(
         std::slice::from_ref(&stream),
         &map,

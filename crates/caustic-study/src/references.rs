@@ -1,12 +1,12 @@
-//! References made by the project itself: far more photons than the study uses and a small
-//! fixed radius, from two independent sets of photon maps (two seeds), so that each reference
-//! comes with its own error.
+//! References made by the project itself: far more photons than the study uses, rendered
+//! with the pixel-footprint estimate (the pixel's box-filtered radiance, the quantity every
+//! render is judged against, with no blur of its own), from two independent sets of photon
+//! maps (two seeds), so that each reference comes with its own error.
 //!
-//! With a fixed radius (N so large that it is never reached) the estimate is linear in the
-//! photons, so averaging the renders of several maps, weighted by their emitted photons, is
-//! the render of one map holding all their photons: references of any size are made in bounded
-//! memory. (A later estimate that stays linear in the photons, such as the pixel footprint,
-//! keeps this true; change [`REFERENCE_RENDER_FLAGS`] and remake them.)
+//! The footprint estimate is linear in the photons (a sum over the photons in each pixel's
+//! footprint), so averaging the renders of several maps, weighted by their emitted photons, is
+//! the render of one map holding all their photons: references of any size are made in
+//! bounded memory.
 //!
 //! Own error: with A and B the references of the two seeds and F = (A + B) / 2 the one kept,
 //! F's noise is rmse(A - B) / 2 (independent errors of equal size), which is exactly
@@ -28,10 +28,9 @@ use serde::{Deserialize, Serialize};
 use crate::stages::{Stages, show_count};
 
 /// The renderer's flags for references (the environment variable `REFERENCE_FLAGS` replaces
-/// them): a radius of about a pixel's footprint on the floors of `ring` and `sphere` at
-/// 640x480, and an N that is reached only in the focus of `sphere`, so the estimate is a
-/// fixed-radius one elsewhere; 16 samples a pixel for the pixel's average.
-pub const REFERENCE_RENDER_FLAGS: &str = "--nearest 20000 --max-radius 0.004 --spp 16";
+/// them): the footprint estimate, once per pixel (the direct light's samples play no part in
+/// the caustic layer).
+pub const REFERENCE_RENDER_FLAGS: &str = "--estimate footprint --spp 1";
 
 /// The flags in force: `REFERENCE_FLAGS` or the default.
 pub fn render_flags() -> Vec<String> {
@@ -132,7 +131,7 @@ fn same_photons(stages: &Stages, a: &Path, b: &Path, work: &Path) -> Result<bool
     for (i, s) in [a, b].iter().enumerate() {
         let stream = work.join(format!("same-{i}.pms"));
         let map = work.join(format!("same-{i}.pm"));
-        stages.trace(s, 20_000, 7, &stream, &work.join("same-t.json"))?;
+        stages.trace(s, 20_000, 7, &[], &stream, &work.join("same-t.json"))?;
         stages.balance(&[stream], &map, false, &work.join("same-b.json"))?;
         maps.push(photon_map::PhotonMap::open(&map).map_err(|e| anyhow::anyhow!("{e}"))?);
     }
@@ -212,7 +211,7 @@ pub fn make(
                 left[si] -= n;
                 let stream = w.join("ref.pms");
                 let map = w.join("ref.pm");
-                let t = stages.trace(base, n, seed + k as u64, &stream, &w.join("t.json"))?;
+                let t = stages.trace(base, n, seed + k as u64, &[], &stream, &w.join("t.json"))?;
                 let b = stages.balance(
                     std::slice::from_ref(&stream),
                     &map,

@@ -1,30 +1,115 @@
-//! The estimator settings the study sweeps: one line each, its name (the curve's label and the
-//! CSV's `estimate` column) and the caustic-render flags it stands for, passed through as they
-//! are (so a new renderer flag, `--estimate footprint` or `--map a.pm --map b.pm`, needs no
-//! change here but its line). The columns `nearest`, `max_radius`, `spp` of the CSV are what the
-//! renderer's `--stats` says it used, not what is written here.
+//! The settings the study sweeps: one line each, its name (the curve's label and the CSV's
+//! `estimate` column), the photon-trace flags (the emission) and the caustic-render flags (the
+//! estimate) it stands for, passed through as they are (so a new flag needs no change here but
+//! its line). Settings with the same trace flags share one traced map. The columns `nearest`,
+//! `max_radius`, `spp` of the CSV are what the renderer's `--stats` says it used, not what is
+//! written here.
+//!
+//! The paper's estimate (`knn-*`, `cone-*`) with the paper's independent random emission; the
+//! footprint kernels with the low-discrepancy emission (the defaults); and the crossings
+//! (`knn-100-r2`, `auto-32-random`) that tell the two changes apart.
 
-/// One estimator setting.
+/// One setting.
 #[derive(Clone, Debug, PartialEq, Eq)]
 pub struct Setting {
     pub name: String,
+    /// photon-trace's flags.
+    pub trace: Vec<String>,
+    /// caustic-render's flags.
     pub flags: Vec<String>,
 }
 
-/// (name, caustic-render flags, in `--quick`).
-pub const SETTINGS: &[(&str, &str, bool)] = &[
-    ("knn-20", "--nearest 20", false),
-    ("knn-50", "--nearest 50", true),
-    ("knn-100", "--nearest 100", true),
-    ("knn-200", "--nearest 200", false),
-    ("knn-500", "--nearest 500", false),
-    ("knn-1000", "--nearest 1000", false),
-    ("cone-100", "--nearest 100 --filter cone", false),
-    ("knn-100-1spp", "--nearest 100 --spp 1", false),
+/// (name, photon-trace flags, caustic-render flags, in `--quick`).
+pub const SETTINGS: &[(&str, &str, &str, bool)] = &[
+    (
+        "knn-20",
+        "--sequence random",
+        "--estimate knn --nearest 20",
+        false,
+    ),
+    (
+        "knn-50",
+        "--sequence random",
+        "--estimate knn --nearest 50",
+        false,
+    ),
+    (
+        "knn-100",
+        "--sequence random",
+        "--estimate knn --nearest 100",
+        true,
+    ),
+    (
+        "knn-200",
+        "--sequence random",
+        "--estimate knn --nearest 200",
+        false,
+    ),
+    (
+        "knn-500",
+        "--sequence random",
+        "--estimate knn --nearest 500",
+        false,
+    ),
+    (
+        "knn-1000",
+        "--sequence random",
+        "--estimate knn --nearest 1000",
+        false,
+    ),
+    (
+        "cone-100",
+        "--sequence random",
+        "--estimate knn --nearest 100 --filter cone",
+        false,
+    ),
+    (
+        "knn-100-r2",
+        "--sequence r2",
+        "--estimate knn --nearest 100",
+        false,
+    ),
+    ("footprint", "--sequence r2", "--estimate footprint", false),
+    (
+        "auto-16",
+        "--sequence r2",
+        "--estimate auto --min-photons 16",
+        false,
+    ),
+    (
+        "auto-32",
+        "--sequence r2",
+        "--estimate auto --min-photons 32",
+        true,
+    ),
+    (
+        "auto-64",
+        "--sequence r2",
+        "--estimate auto --min-photons 64",
+        false,
+    ),
+    (
+        "auto-32-blur2",
+        "--sequence r2",
+        "--estimate auto --min-photons 32 --max-blur 2",
+        false,
+    ),
+    (
+        "auto-32-blur8",
+        "--sequence r2",
+        "--estimate auto --min-photons 32 --max-blur 8",
+        false,
+    ),
+    (
+        "auto-32-random",
+        "--sequence random",
+        "--estimate auto --min-photons 32",
+        false,
+    ),
 ];
 
-/// The setting of the many-views study (trace and balance once, every camera rendered).
-pub const VIEWS_SETTING: &str = "knn-100";
+/// The settings of the many-views study (trace and balance once, every camera rendered).
+pub const VIEWS_SETTINGS: &[&str] = &["knn-100", "auto-32"];
 
 /// Photons emitted, swept per scene.
 pub const PHOTONS: &[u64] = &[
@@ -40,9 +125,10 @@ pub const VIEWS_PHOTONS_QUICK: &[u64] = &[100_000];
 pub fn settings(quick: bool) -> Vec<Setting> {
     SETTINGS
         .iter()
-        .filter(|s| s.2 || !quick)
-        .map(|&(name, flags, _)| Setting {
+        .filter(|s| s.3 || !quick)
+        .map(|&(name, trace, flags, _)| Setting {
             name: name.to_string(),
+            trace: trace.split_whitespace().map(String::from).collect(),
             flags: flags.split_whitespace().map(String::from).collect(),
         })
         .collect()
@@ -59,8 +145,10 @@ mod tests {
         names.sort();
         names.dedup();
         assert_eq!(names.len(), all.len());
-        assert!(all.iter().any(|s| s.name == VIEWS_SETTING));
-        assert!(settings(true).iter().any(|s| s.name == VIEWS_SETTING));
+        for v in VIEWS_SETTINGS {
+            assert!(all.iter().any(|s| s.name == *v));
+            assert!(settings(true).iter().any(|s| s.name == *v));
+        }
         assert!(settings(true).len() < all.len());
         // CSV-safe names.
         assert!(names.iter().all(|n| !n.contains([',', '"', '\n'])));

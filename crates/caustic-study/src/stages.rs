@@ -136,23 +136,23 @@ impl Stages {
         scene: &Path,
         photons: u64,
         seed: u64,
+        flags: &[String],
         stream: &Path,
         stats: &Path,
     ) -> Result<Trace> {
-        self.run(
-            "photon-trace",
-            vec![
-                scene.into(),
-                "--photons".into(),
-                photons.to_string().into(),
-                "--seed".into(),
-                seed.to_string().into(),
-                "-o".into(),
-                stream.into(),
-                "--stats".into(),
-                stats.into(),
-            ],
-        )?;
+        let mut args: Vec<OsString> = vec![
+            scene.into(),
+            "--photons".into(),
+            photons.to_string().into(),
+            "--seed".into(),
+            seed.to_string().into(),
+            "-o".into(),
+            stream.into(),
+            "--stats".into(),
+            stats.into(),
+        ];
+        args.extend(flags.iter().map(OsString::from));
+        self.run("photon-trace", args)?;
         let v = read_json(stats, "photon-trace")?;
         Ok(Trace {
             seconds: f64_key(&v, "seconds", "photon-trace")?,

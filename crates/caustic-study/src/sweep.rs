@@ -109,7 +109,7 @@ pub struct SweepConfig {
     /// The many-views study: scene, photon counts, setting.
     pub views_scene: Option<String>,
     pub views_photons: Vec<u64>,
-    pub views_setting: Setting,
+    pub views_settings: Vec<Setting>,
     pub resolution: String,
     /// Flags added to every render (after the setting's).
     pub extra: Vec<String>,
@@ -208,7 +208,7 @@ pub fn sweep(stages: &Stages, cfg: &SweepConfig, log: &mut dyn FnMut(&str)) -> R
         + cfg
             .views_scene
             .as_ref()
-            .map_or(0, |_| cfg.views_photons.len());
+            .map_or(0, |_| cfg.views_photons.len() * cfg.views_settings.len());
     let csv_path = cfg.out.join("error-vs-time.csv");
     let tmp_csv = w.join("error-vs-time.csv");
     let mut csv = std::fs::File::create(&tmp_csv)?;
@@ -244,93 +244,103 @@ pub fn sweep(stages: &Stages, cfg: &SweepConfig, log: &mut dyn FnMut(&str)) -> R
     for (si, (scene, path, target)) in targets.iter().enumerate() {
         let views_study = si >= one_scene;
         let (counts, settings): (&[u64], Vec<&Setting>) = if views_study {
-            (&cfg.views_photons, vec![&cfg.views_setting])
+            (&cfg.views_photons, cfg.views_settings.iter().collect())
         } else {
             (&cfg.photons, cfg.settings.iter().collect())
         };
-        for &photons in counts {
-            let stream = w.join("s.pms");
-            let map = w.join("m.pm");
-            let t = stages.trace(path, photons, 1, &stream, &w.join("t.json"))?;
-            let b = stages.balance(
-                std::slice::from_ref(&stream),
-                &map,
-                false,
-                &w.join("b.json"),
-            )?;
-            std::fs::remove_file(&stream).ok();
-            for setting in &settings {
-                let mut args = setting.flags.clone();
-                args.extend([
-                    "--resolution".to_string(),
-                    cfg.resolution.clone(),
-                    "--no-png".into(),
-                ]);
-                args.extend([
-                    "--camera".to_string(),
-                    if views_study {
-                        "all".into()
-                    } else {
-                        "0".into()
-                    },
-                ]);
-                args.extend(cfg.extra.iter().cloned());
-                let pattern = w.join("r-{camera}.exr");
-                let r = stages.render(
-                    path,
-                    &map,
-                    &args,
-                    &pattern.to_string_lossy(),
-                    &w.join("r.json"),
-                )?;
-                if views_study && r.views.len() < 2 {
-                    log(&format!(
-                        "{scene} has one camera: no many-views study (it needs the scene's cameras, rendered with --camera all)"
-                    ));
-                    break;
-                }
-                let mut prepared: Vec<Prepared> = Vec::new();
-                let mut own2 = 0.0;
-                let mut names: Vec<String> = Vec::new();
-                for (vi, v) in r.views.iter().enumerate() {
-                    let (req, own, name) = target.request(&v.output, &v.camera, vi)?;
-                    prepared.push(prepare(&req)?);
-                    own2 += own * own;
-                    if !names.contains(&name) {
-                        names.push(name);
-                    }
-                    std::fs::remove_file(&v.output).ok();
-                }
-                let reference = names.join(" ");
-                // All views' pixels together (one metric over their union).
-                let c = Prepared::stack(&prepared).compare()?;
-                let seconds_render: f64 = r.views.iter().map(|v| v.seconds_render).sum();
-                let row = Row {
-                    scene: scene.clone(),
-                    estimate: setting.name.clone(),
-                    photons: t.photons_emitted,
-                    photons_stored: b.photons,
-                    nearest: r.nearest,
-                    max_radius: r.max_radius,
-                    filter: r.filter.clone(),
-                    spp: r.spp,
-                    views: r.views.len(),
-                    seconds_trace: t.seconds,
-                    seconds_balance: b.seconds,
-                    seconds_load: r.seconds_load,
-                    seconds_render,
-                    seconds_total: t.seconds + b.seconds + r.seconds_load + seconds_render,
-                    rel_rmse: c.rel_rmse,
-                    bias: c.bias,
-                    pixel_rel_rms: c.pixel_rel_rms,
-                    pixels: c.pixels,
-                    non_finite: c.non_finite,
-                    reference_rel_rmse: (own2 / r.views.len() as f64).sqrt(),
-                    reference,
-                };
-                emit(row, &mut csv, log)?;
+        // Settings with the same emission share one traced map.
+        let mut groups: Vec<(&Vec<String>, Vec<&Setting>)> = Vec::new();
+        for setting in &settings {
+            match groups.iter_mut().find(|(t, _)| **t == setting.trace) {
+                Some((_, g)) => g.push(setting),
+                None => groups.push((&setting.trace, vec![setting])),
             }
-            std::fs::remove_file(&map).ok();
+        }
+        for &photons in counts {
+            for (trace_flags, group) in &groups {
+                let stream = w.join("s.pms");
+                let map = w.join("m.pm");
+                let t = stages.trace(path, photons, 1, trace_flags, &stream, &w.join("t.json"))?;
+                let b = stages.balance(
+                    std::slice::from_ref(&stream),
+                    &map,
+                    false,
+                    &w.join("b.json"),
+                )?;
+                std::fs::remove_file(&stream).ok();
+                for setting in group {
+                    let mut args = setting.flags.clone();
+                    args.extend([
+                        "--resolution".to_string(),
+                        cfg.resolution.clone(),
+                        "--no-png".into(),
+                    ]);
+                    args.extend([
+                        "--camera".to_string(),
+                        if views_study {
+                            "all".into()
+                        } else {
+                            "0".into()
+                        },
+                    ]);
+                    args.extend(cfg.extra.iter().cloned());
+                    let pattern = w.join("r-{camera}.exr");
+                    let r = stages.render(
+                        path,
+                        &map,
+                        &args,
+                        &pattern.to_string_lossy(),
+                        &w.join("r.json"),
+                    )?;
+                    if views_study && r.views.len() < 2 {
+                        log(&format!(
+                            "{scene} has one camera: no many-views study (it needs the scene's cameras, rendered with --camera all)"
+                        ));
+                        break;
+                    }
+                    let mut prepared: Vec<Prepared> = Vec::new();
+                    let mut own2 = 0.0;
+                    let mut names: Vec<String> = Vec::new();
+                    for (vi, v) in r.views.iter().enumerate() {
+                        let (req, own, name) = target.request(&v.output, &v.camera, vi)?;
+                        prepared.push(prepare(&req)?);
+                        own2 += own * own;
+                        if !names.contains(&name) {
+                            names.push(name);
+                        }
+                        std::fs::remove_file(&v.output).ok();
+                    }
+                    let reference = names.join(" ");
+                    // All views' pixels together (one metric over their union).
+                    let c = Prepared::stack(&prepared).compare()?;
+                    let seconds_render: f64 = r.views.iter().map(|v| v.seconds_render).sum();
+                    let row = Row {
+                        scene: scene.clone(),
+                        estimate: setting.name.clone(),
+                        photons: t.photons_emitted,
+                        photons_stored: b.photons,
+                        nearest: r.nearest,
+                        max_radius: r.max_radius,
+                        filter: r.filter.clone(),
+                        spp: r.spp,
+                        views: r.views.len(),
+                        seconds_trace: t.seconds,
+                        seconds_balance: b.seconds,
+                        seconds_load: r.seconds_load,
+                        seconds_render,
+                        seconds_total: t.seconds + b.seconds + r.seconds_load + seconds_render,
+                        rel_rmse: c.rel_rmse,
+                        bias: c.bias,
+                        pixel_rel_rms: c.pixel_rel_rms,
+                        pixels: c.pixels,
+                        non_finite: c.non_finite,
+                        reference_rel_rmse: (own2 / r.views.len() as f64).sqrt(),
+                        reference,
+                    };
+                    emit(row, &mut csv, log)?;
+                }
+                std::fs::remove_file(&map).ok();
+            }
         }
     }
     drop(csv);
@@ -362,10 +372,15 @@ pub fn default_config(out: PathBuf, quick: bool, reference_dirs: Vec<PathBuf>) -
             settings::VIEWS_PHOTONS
         }
         .to_vec(),
-        views_setting: all
-            .into_iter()
-            .find(|s| s.name == settings::VIEWS_SETTING)
-            .expect("the views setting is in the table"),
+        views_settings: settings::VIEWS_SETTINGS
+            .iter()
+            .map(|v| {
+                all.iter()
+                    .find(|s| s.name == *v)
+                    .cloned()
+                    .expect("the views settings are in the table")
+            })
+            .collect(),
         resolution: "640x480".into(),
         extra: Vec::new(),
         reference_dirs,

@@ -99,15 +99,15 @@ fn many_views_from_one_map() {
             "--resolution",
             "96x72",
         ]));
-    assert!(err.contains("[1/2] mirror knn-50 2e4 photons"), "{err}");
+    // One single-view run, then the many-views study's two settings (the paper's and the
+    // default), each over both cameras from one map.
+    assert!(err.contains("[1/3] mirror knn-50 2e4 photons"), "{err}");
     assert!(err.contains("2 views"), "{err}");
     let rows = csv(&out.join("error-vs-time.csv"));
-    assert_eq!(rows.len(), 3, "{rows:?}");
+    assert_eq!(rows.len(), 4, "{rows:?}");
     let views = column(&rows, "views");
-    assert_eq!(
-        (rows[1][views].as_str(), rows[2][views].as_str()),
-        ("1", "2")
-    );
+    let v: Vec<&str> = rows[1..].iter().map(|r| r[views].as_str()).collect();
+    assert_eq!(v, ["1", "2", "2"]);
     let (tr, re, to) = (
         column(&rows, "seconds_trace"),
         column(&rows, "seconds_render"),
