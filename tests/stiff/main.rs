@@ -4,6 +4,7 @@
 
 mod harness;
 
+mod cognac;
 mod dielectrics;
 mod geometry;
 mod glossy;

@@ -38,18 +38,24 @@ fn mirror() -> SceneSpec {
     )
 }
 
-/// Traces and renders `spec` placed `p`, the estimate's radius scaled with it.
+/// Traces and renders `spec` placed `p`, the estimate's radius scaled with it: the paper's
+/// estimate, then the default kernel (the footprint of ray differentials) into `auto`.
 fn view(spec: &SceneSpec, p: Placement, photons: u64) -> (Layers, Traced) {
+    view_both(spec, p, photons).0
+}
+
+fn view_both(spec: &SceneSpec, p: Placement, photons: u64) -> ((Layers, Traced), Layers) {
     let scene = build(spec, p, 64, 48);
     let traced = trace(&scene, photons, 9);
     assert_energy_not_created(&scene, &traced, 1.0);
-    let (layers, _) = render(
-        &scene,
-        Some(&traced.map),
-        settings(100, 0.1 * p.scale as f32),
-        1,
-    );
-    (layers, traced)
+    let knn = settings(100, 0.1 * p.scale as f32);
+    let (layers, _) = render(&scene, Some(&traced.map), knn, 1);
+    let auto = caustic_render::estimate::EstimateSettings {
+        kernel: caustic_render::estimate::Kernel::Auto,
+        ..knn
+    };
+    let (footprint, _) = render(&scene, Some(&traced.map), auto, 1);
+    ((layers, traced), footprint)
 }
 
 /// Bound: scaled by 2^20 and 2^-20 (about 1e6 and 1e-6, exact in binary), the ring and the
@@ -65,14 +71,16 @@ fn view(spec: &SceneSpec, p: Placement, photons: u64) -> (Layers, Traced) {
 #[test]
 fn a_scene_a_million_times_larger_or_smaller_renders_the_same_image() {
     let photons = 50_000;
-    let canonical = [
-        view(&ring(), Placement::CANONICAL, photons),
-        view(&sphere(), Placement::CANONICAL, photons),
-    ];
+    let (ring_view, ring_footprint) = view_both(&ring(), Placement::CANONICAL, photons);
+    let (sphere_view, sphere_footprint) = view_both(&sphere(), Placement::CANONICAL, photons);
+    let canonical = [ring_view, sphere_view];
+    let footprints = [ring_footprint, sphere_footprint];
     for k in [20i32, -20] {
         let s = 2f64.powi(k);
-        for (spec, (a, ta)) in [ring(), sphere()].iter().zip(&canonical) {
-            let (b, tb) = view(spec, at(s, DVec3::ZERO), photons);
+        for ((spec, (a, ta)), fa) in [ring(), sphere()].iter().zip(&canonical).zip(&footprints) {
+            let ((b, tb), fb) = view_both(spec, at(s, DVec3::ZERO), photons);
+            // The footprints scale exactly with the scene too.
+            assert_eq!(*fa, fb, "{} at scale 2^{k}, default kernel", spec.name);
             assert_eq!(ta.photons.len(), tb.photons.len());
             for (p, q) in ta.photons.iter().zip(&tb.photons) {
                 assert_eq!(p.position() * s as f32, q.position());

@@ -117,6 +117,17 @@ pub struct SweepConfig {
     pub reference_dirs: Vec<PathBuf>,
 }
 
+/// The most photons a scene is swept to: cognac traces about ten times slower a photon than
+/// the others (4.6 rays through glass and liquid, 131k sand triangles), so it stops at 3e6 to
+/// keep the full sweep within its time.
+fn max_photons(scene: &str) -> u64 {
+    if scene == "cognac" {
+        3_000_000
+    } else {
+        u64::MAX
+    }
+}
+
 fn is_closed_form(scene: &str) -> bool {
     scene == "mirror" || scene == "mirror-schlick"
 }
@@ -204,7 +215,12 @@ pub fn sweep(stages: &Stages, cfg: &SweepConfig, log: &mut dyn FnMut(&str)) -> R
         };
         targets.push((s.clone(), path, t));
     }
-    let total = cfg.scenes.len() * cfg.photons.len() * cfg.settings.len()
+    let total = cfg
+        .scenes
+        .iter()
+        .map(|s| cfg.photons.iter().filter(|&&p| p <= max_photons(s)).count())
+        .sum::<usize>()
+        * cfg.settings.len()
         + cfg
             .views_scene
             .as_ref()
@@ -355,9 +371,14 @@ pub fn default_config(out: PathBuf, quick: bool, reference_dirs: Vec<PathBuf>) -
     SweepConfig {
         out,
         scenes_dir: PathBuf::from("scenes"),
-        scenes: ["mirror", "mirror-schlick", "ring", "sphere"]
-            .map(String::from)
-            .to_vec(),
+        scenes: if quick {
+            vec!["mirror", "mirror-schlick", "ring", "sphere"]
+        } else {
+            vec!["mirror", "mirror-schlick", "ring", "sphere", "cognac"]
+        }
+        .into_iter()
+        .map(String::from)
+        .collect(),
         photons: if quick {
             settings::PHOTONS_QUICK
         } else {
