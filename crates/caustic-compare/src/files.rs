@@ -99,6 +99,34 @@ impl Prepared {
     }
 
     /// L - L_ref per pixel (the diff image).
+    /// The energy at the reference's focus: the sums of render and reference over the
+    /// masked pixels within `radius` pixels of the reference's brightest masked pixel, that
+    /// pixel, and their ratio (render over reference). None without a lit masked pixel.
+    pub fn focus(&self, radius: f64) -> Option<Focus> {
+        let (peak, _) = self
+            .reference
+            .iter()
+            .enumerate()
+            .filter(|(i, v)| self.mask[*i] && v.is_finite())
+            .max_by(|a, b| a.1.total_cmp(b.1))?;
+        let (px, py) = ((peak % self.width) as f64, (peak / self.width) as f64);
+        let (mut render, mut reference) = (0f64, 0f64);
+        for i in 0..self.reference.len() {
+            let (x, y) = ((i % self.width) as f64, (i / self.width) as f64);
+            if self.mask[i] && (x - px).hypot(y - py) <= radius && self.render[i].is_finite() {
+                render += self.render[i] as f64;
+                reference += self.reference[i] as f64;
+            }
+        }
+        (reference > 0.0).then(|| Focus {
+            pixel: [peak % self.width, peak / self.width],
+            radius,
+            render,
+            reference,
+            ratio: render / reference,
+        })
+    }
+
     pub fn error(&self) -> Vec<f32> {
         self.render
             .iter()
@@ -192,6 +220,16 @@ fn load_scene(path: &Path) -> Result<scene::Scene, CompareError> {
 }
 
 /// The report of one comparison (the tool's JSON).
+/// The energy at a focus (see [`Prepared::focus`]).
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct Focus {
+    pub pixel: [usize; 2],
+    pub radius: f64,
+    pub render: f64,
+    pub reference: f64,
+    pub ratio: f64,
+}
+
 #[derive(Clone, Debug, Serialize)]
 pub struct Report {
     pub render: String,
@@ -202,6 +240,9 @@ pub struct Report {
     pub height: usize,
     #[serde(flatten)]
     pub comparison: Comparison,
+    /// With `--focus-px`: the energy at the reference's focus.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub focus: Option<Focus>,
 }
 
 impl Report {
@@ -217,6 +258,7 @@ impl Report {
             width: p.width,
             height: p.height,
             comparison,
+            focus: None,
         }
     }
 
@@ -249,4 +291,41 @@ pub fn compare_files(req: &Request) -> Result<(Report, Prepared), CompareError> 
     let p = prepare(req)?;
     let c = p.compare()?;
     Ok((Report::new(req, &p, c), p))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_focus_is_the_references_peak_and_its_disc() {
+        // 5 x 5, a reference peak at (3, 1); the render holds 90% of it there and the rest
+        // one pixel away, inside the disc of radius 1.5, and light outside the disc too.
+        let (w, h) = (5, 5);
+        let mut reference = vec![1.0f32; w * h];
+        reference[w + 3] = 100.0;
+        let mut render = reference.clone();
+        render[w + 3] = 90.0;
+        render[w + 2] += 10.0;
+        render[4 * w] = 50.0;
+        let p = Prepared {
+            width: w,
+            height: h,
+            render,
+            reference,
+            mask: vec![true; w * h],
+            reference_name: "r".into(),
+        };
+        let f = p.focus(1.5).unwrap();
+        assert_eq!(f.pixel, [3, 1]);
+        // The disc holds (3,1) and its 8 neighbours: 100 + 8 in the reference.
+        assert_eq!(f.reference, 108.0);
+        assert_eq!(f.render, 108.0);
+        assert_eq!(f.ratio, 1.0);
+        let dark = Prepared {
+            reference: vec![0.0; w * h],
+            ..p
+        };
+        assert!(dark.focus(2.0).is_none());
+    }
 }

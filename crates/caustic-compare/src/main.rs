@@ -66,16 +66,18 @@ struct Cli {
     #[arg(long)]
     diff: Option<PathBuf>,
 
+    /// Also compare the energy within this many pixels of the reference's brightest pixel
+    /// (a focus, such as the glass sphere's): `focus_energy_ratio` = render / reference.
+    #[arg(long)]
+    focus_px: Option<f64>,
+
     /// |error| at which the diff's colours saturate (default: its 99th percentile).
     #[arg(long)]
     diff_scale: Option<f64>,
 }
 
-fn main() {
-    if let Err(e) = real_main() {
-        eprintln!("caustic-compare: error: {e:#}");
-        std::process::exit(1);
-    }
+fn main() -> std::process::ExitCode {
+    tool_support::finish("caustic-compare", real_main())
 }
 
 fn real_main() -> anyhow::Result<()> {
@@ -96,8 +98,20 @@ fn real_main() -> anyhow::Result<()> {
         MaskArg::Receiver => MaskChoice::Receiver,
         MaskArg::All => MaskChoice::All,
     };
-    let (report, prepared) = compare_files(&req)?;
+    let (mut report, prepared) = compare_files(&req)?;
+    if let Some(r) = cli.focus_px {
+        if !(r.is_finite() && r >= 0.0) {
+            anyhow::bail!("--focus-px must be a number of pixels, not {r}");
+        }
+        report.focus = prepared.focus(r);
+    }
     println!("{}", report.line());
+    if let Some(f) = &report.focus {
+        println!(
+            "focus at pixel ({}, {}): energy within {} px {:.6e} against the reference's {:.6e}: ratio {:.4}",
+            f.pixel[0], f.pixel[1], f.radius, f.render, f.reference, f.ratio
+        );
+    }
     if let Some(path) = &cli.json {
         let mut text = serde_json::to_string_pretty(&report)?;
         text.push('\n');

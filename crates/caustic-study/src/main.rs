@@ -101,11 +101,8 @@ enum Cmd {
 const REFERENCE_PHOTONS: u64 = 40_000_000;
 const QUICK_REFERENCE_PHOTONS: u64 = 1_000_000;
 
-fn main() {
-    if let Err(e) = real_main() {
-        eprintln!("caustic-study: error: {e:#}");
-        std::process::exit(1);
-    }
+fn main() -> std::process::ExitCode {
+    tool_support::finish("caustic-study", real_main())
 }
 
 fn log(line: &str) {
