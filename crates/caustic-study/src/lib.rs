@@ -5,11 +5,14 @@
 //!   many views of one map; one CSV row a run, with the stages' own `--stats` seconds;
 //! - [`plot`]: the CSV as log-log panels with the Pareto front (plotters, embedded font);
 //! - [`references`]: the references, their own error measured from two seeds;
+//! - [`progressive`]: error against time of progressive maps (shards rendered in turn), and
+//!   its log-log slope;
 //! - [`paper_table`]: the paper's table (balanced against unbalanced maps);
 //! - [`stages`]: the pipeline's binaries run as subprocesses, their `--stats` read.
 
 pub mod paper_table;
 pub mod plot;
+pub mod progressive;
 pub mod references;
 pub mod settings;
 pub mod stages;

@@ -6,6 +6,7 @@ use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 use anyhow::{Context, Result, bail};
+use caustic_study::progressive::{self, ProgressiveConfig};
 use caustic_study::references::{self, ReferenceConfig};
 use caustic_study::stages::{Stages, parse_count};
 use caustic_study::sweep::{self, find_reference};
@@ -79,6 +80,28 @@ enum Cmd {
         threads: usize,
         /// Scene names (in scenes/).
         scenes: Vec<String>,
+    },
+    /// Error against time of progressive maps: a run traced as PASSES shards, each balanced
+    /// into its own map, the image after 1, 2, 4, ... maps compared with the reference;
+    /// writes OUTDIR/progressive.csv and prints the log-log slope of error against time.
+    Progressive {
+        #[arg(default_value = "out/progressive")]
+        outdir: PathBuf,
+        #[arg(long, default_value = "ring")]
+        scene: String,
+        #[arg(long, default_value_t = 64)]
+        passes: usize,
+        #[arg(long, value_parser = parse_count, default_value = "2.5e5")]
+        pass_photons: u64,
+        /// A setting of the study's table (its trace and render flags).
+        #[arg(long, default_value = "auto-32")]
+        setting: String,
+        #[arg(long, default_value = "references")]
+        references: PathBuf,
+        #[arg(long, default_value = "640x480")]
+        resolution: String,
+        #[arg(long, default_value_t = 2)]
+        threads: usize,
     },
     /// The paper's table: OUTDIR/paper-table.md and .csv, and a PNG a scene.
     PaperTable {
@@ -277,6 +300,43 @@ fn real_main() -> Result<()> {
                     );
                 }
             }
+        }
+        Cmd::Progressive {
+            outdir,
+            scene,
+            passes,
+            pass_photons,
+            setting,
+            references,
+            resolution,
+            threads,
+        } => {
+            let stages = Stages::beside_this_program(threads)?;
+            let setting = settings::settings(false)
+                .into_iter()
+                .find(|s| s.name == setting)
+                .with_context(|| format!("no setting {setting} in the table"))?;
+            let cfg = ProgressiveConfig {
+                out: outdir,
+                scene: reference_scenes(std::slice::from_ref(&scene))?.remove(0),
+                passes,
+                photons_per_pass: pass_photons,
+                setting,
+                resolution,
+                reference_dirs: vec![references],
+            };
+            let points = progressive::progressive(&stages, &cfg, &mut |l| log(l))?;
+            let (raw, corrected) = progressive::slopes(&points);
+            let show = |s: Option<f64>| s.map_or("-".to_string(), |s| format!("{s:.3}"));
+            println!(
+                "{scene} {}: log-log slope of rel_rmse against total seconds {} ({} with the reference's own error taken out), over {:.1} to {:.1} s; wrote {}",
+                cfg.setting.name,
+                show(raw),
+                show(corrected),
+                points.first().map_or(0.0, |p| p.seconds_total),
+                points.last().map_or(0.0, |p| p.seconds_total),
+                progressive::csv_path(&cfg.out).display()
+            );
         }
         Cmd::PaperTable {
             outdir,

@@ -4,8 +4,8 @@
 //! Keys read from the stages' `--stats` JSON:
 //! - photon-trace: `seconds`, `photons_emitted`, `photons_stored`;
 //! - photon-balance: `seconds`, `photons`;
-//! - caustic-render: `seconds_load_scene`, `seconds_load_map`, `nearest`, `max_radius`,
-//!   `filter`, `spp`, and per view `views[i].camera`, `views[i].seconds_render`,
+//! - caustic-render: `seconds_load_scene`, every `maps[i].seconds_load` (`seconds_load_map`
+//!   in reports without `maps`), `nearest`, `max_radius`, `filter`, `spp`, and per view `views[i].camera`, `views[i].seconds_render`,
 //!   `views[i].output`.
 
 use std::ffi::OsString;
@@ -212,9 +212,16 @@ impl Stages {
                 })
             })
             .collect::<Result<Vec<_>>>()?;
+        // Every map's loading (a progressive run loads several); older reports name one.
+        let maps_load = match v.get("maps").and_then(Value::as_array) {
+            Some(maps) if !maps.is_empty() => maps
+                .iter()
+                .map(|m| f64_key(m, "seconds_load", w))
+                .sum::<Result<f64>>()?,
+            _ => f64_key(&v, "seconds_load_map", w)?,
+        };
         Ok(Render {
-            seconds_load: f64_key(&v, "seconds_load_scene", w)?
-                + f64_key(&v, "seconds_load_map", w)?,
+            seconds_load: f64_key(&v, "seconds_load_scene", w)? + maps_load,
             nearest: u64_key(&v, "nearest", w)?,
             max_radius: f64_key(&v, "max_radius", w)?,
             filter: key(&v, "filter", w)?
