@@ -7,11 +7,12 @@ use obvhs::{
     BvhBuildParams,
     aabb::Aabb,
     cwbvh::{CwBvh, builder::build_cwbvh},
-    ray::{Ray as BvhRay, RayHit},
+    ray::Ray as BvhRay,
     triangle::Triangle,
 };
 
-use crate::Ray;
+use crate::bvh8::{BoxRay, Bvh8};
+use crate::{Ray, traverse};
 use crate::geometry::Packed;
 use crate::watertight::{RaySpace, intersect_soa};
 
@@ -29,10 +30,18 @@ pub const BOX_PADDING: f32 = 1.0 / (1 << 18) as f32;
 /// Builds without spatial pre-splits, so the primitive order is a permutation of the input,
 /// over the triangles' boxes padded by [`BOX_PADDING`] times `magnitude` (the largest
 /// coordinate magnitude of `triangles`).
-pub fn build(triangles: &[Triangle], magnitude: f32) -> CwBvh {
+pub fn build(triangles: &[Triangle], magnitude: f32) -> (CwBvh, Bvh8) {
+    let base = match std::env::var("DIAG_BVH").as_deref() {
+        Ok("fast") => BvhBuildParams::fast_build(),
+        Ok("slow") => BvhBuildParams::slow_build(),
+        Ok("veryslow") => BvhBuildParams::very_slow_build(),
+        Ok("fastest") => BvhBuildParams::fastest_build(),
+        _ => BvhBuildParams::medium_build(),
+    };
     let params = BvhBuildParams {
         pre_split: false,
-        ..BvhBuildParams::medium_build()
+        max_prims_per_leaf: std::env::var("DIAG_LEAF").ok().and_then(|v| v.parse().ok()).unwrap_or(base.max_prims_per_leaf),
+        ..base
     };
     let pad = Vec3A::splat(magnitude * BOX_PADDING);
     let boxes: Vec<Aabb> = triangles
@@ -42,7 +51,10 @@ pub fn build(triangles: &[Triangle], magnitude: f32) -> CwBvh {
             Aabb::new(b.min - pad, b.max + pad)
         })
         .collect();
-    build_cwbvh(&boxes, params, &mut Duration::default())
+    let cw = build_cwbvh(&boxes, params, &mut Duration::default());
+    let ordered: Vec<Aabb> = cw.primitive_indices.iter().map(|&i| boxes[i as usize]).collect();
+    let tree = Bvh8::from_cwbvh(&cw, &ordered).expect("BVH depth");
+    (cw, tree)
 }
 
 /// Power of two that brings the largest coordinate magnitude `m` into [2^16, 2^17).
@@ -89,11 +101,15 @@ fn closest_in(
     space: &RaySpace,
     r: BvhRay,
 ) -> Option<(u32, f32)> {
-    let mut hit = RayHit::none();
-    bvh.ray_traverse(r, &mut hit, |r, id| {
+    if diag_obvhs() {
+        let mut hit = obvhs::ray::RayHit::none();
+        return bvh.ray_traverse(r, &mut hit, |r, id| {
+            intersect_soa(space, &triangles[id].tri, r.tmin, r.tmax).map_or(f32::INFINITY, |h| h.t)
+        }).then_some((hit.primitive_id, hit.t));
+    }
+    traverse::closest(bvh, r, |r, id| {
         intersect_soa(space, &triangles[id].tri, r.tmin, r.tmax).map_or(f32::INFINITY, |h| h.t)
     })
-    .then_some((hit.primitive_id, hit.t))
 }
 
 /// Whether anything is hit in (0, t_max).
@@ -106,14 +122,14 @@ pub fn any(bvh: &CwBvh, triangles: &[Packed], scale: f32, ray: &Ray) -> bool {
 
 #[inline(always)]
 fn any_in(bvh: &CwBvh, triangles: &[Packed], space: &RaySpace, r: BvhRay) -> bool {
-    !bvh.ray_traverse_miss(r, |r, id| {
+    traverse::any(bvh, r, |r, id| {
         intersect_soa(space, &triangles[id].tri, r.tmin, r.tmax).map_or(f32::INFINITY, |h| h.t)
     })
 }
 
 /// What the closest-hit traversal keeps of the triangle it hit: the barycentric weights of
 /// its second and third vertices.
-#[derive(Clone, Copy, Debug, Default)]
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct Barycentric {
     pub u: f32,
     pub v: f32,
@@ -141,9 +157,22 @@ fn closest_uv_in(
     space: &RaySpace,
     r: BvhRay,
 ) -> Option<(u32, f32, Barycentric)> {
-    let mut hit = RayHit::none();
     let mut best = Barycentric::default();
-    let found = bvh.ray_traverse(r, &mut hit, |r, id| {
+    if diag_obvhs() {
+        let mut hit = obvhs::ray::RayHit::none();
+        let found = bvh.ray_traverse(r, &mut hit, |r, id| {
+            match intersect_soa(space, &triangles[id].tri, r.tmin, r.tmax) {
+                Some(h) if h.t < r.tmax => {
+                    best = Barycentric { u: h.u, v: h.v };
+                    h.t
+                }
+                Some(h) => h.t,
+                None => f32::INFINITY,
+            }
+        });
+        return found.then_some((hit.primitive_id, hit.t, best));
+    }
+    let found = traverse::closest(bvh, r, |r, id| {
         match intersect_soa(space, &triangles[id].tri, r.tmin, r.tmax) {
             // The traversal keeps a candidate exactly when t < r.tmax.
             Some(h) if h.t < r.tmax => {
@@ -154,5 +183,62 @@ fn closest_uv_in(
             None => f32::INFINITY,
         }
     });
-    found.then_some((hit.primitive_id, hit.t, best))
+    found.map(|(id, t)| (id, t, best))
+}
+
+/// DIAGNOSTIC (temporary): (node tests, triangle tests) of a closest-hit query.
+pub fn count(bvh: &CwBvh, triangles: &[Packed], scale: f32, ray: &Ray) -> (u32, u32) {
+    use glam::UVec2;
+    let r = to_bvh_ray(ray, scale);
+    let space = RaySpace::new(r.origin, r.direction);
+    let mut traverse_ray = r;
+    let mut state = bvh.new_traversal(r.direction);
+    let mut node;
+    let (mut nodes, mut tris) = (0u32, 0u32);
+    obvhs::traverse!(
+        bvh,
+        node,
+        state,
+        {
+            nodes += 1;
+            node.intersect_ray(&traverse_ray, state.oct_inv4)
+        },
+        {
+            tris += 1;
+            let id = state.primitive_id as usize;
+            if let Some(h) = intersect_soa(&space, &triangles[id].tri, traverse_ray.tmin, traverse_ray.tmax) {
+                if h.t < traverse_ray.tmax {
+                    traverse_ray.tmax = h.t;
+                }
+            }
+        }
+    );
+    (nodes, tris)
+}
+
+pub static DIAG: std::sync::atomic::AtomicBool = std::sync::atomic::AtomicBool::new(false);
+#[inline]
+pub fn diag_obvhs() -> bool {
+    DIAG.load(std::sync::atomic::Ordering::Relaxed)
+}
+
+/// Closest hit through the exact-box tree: (index in `triangles`, t in world units).
+#[inline]
+pub fn closest8(tree: &Bvh8, triangles: &[Packed], scale: f32, ray: &Ray) -> Option<(u32, f32, Barycentric)> {
+    let r = to_bvh_ray(ray, scale);
+    let space = RaySpace::new(r.origin, r.direction);
+    let br = BoxRay::new(r.origin, r.direction, r.tmax);
+    tree.closest(&br, |id, t_max| {
+        intersect_soa(&space, &triangles[id as usize].tri, r.tmin, t_max).map(|h| (h.t, Barycentric { u: h.u, v: h.v }))
+    })
+    .map(|(id, t, b)| (id, t / scale, b))
+}
+
+/// Any hit through the exact-box tree.
+#[inline]
+pub fn any8(tree: &Bvh8, triangles: &[Packed], scale: f32, ray: &Ray) -> bool {
+    let r = to_bvh_ray(ray, scale);
+    let space = RaySpace::new(r.origin, r.direction);
+    let br = BoxRay::new(r.origin, r.direction, r.tmax);
+    tree.any(&br, |id, t_max| intersect_soa(&space, &triangles[id as usize].tri, r.tmin, t_max).map(|h| h.t))
 }

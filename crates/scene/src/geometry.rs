@@ -69,6 +69,7 @@ pub(crate) const TEXTURED: u32 = 4;
 /// Triangles reordered once to the BVH's primitive order, so traversal indexes them directly.
 pub struct Geometry {
     pub(crate) bvh: obvhs::cwbvh::CwBvh,
+    pub(crate) tree: crate::bvh8::Bvh8,
     /// In BVH coordinates: world times `scale` (see [`bvh::normalising_scale`]).
     pub(crate) triangles: Vec<Packed>,
     pub(crate) scale: f32,
@@ -108,7 +109,7 @@ impl Geometry {
                 v2: Vec3A::from(t.positions[2]) * scale,
             })
             .collect();
-        let bvh = bvh::build(&tris, m * scale);
+        let (bvh, tree) = bvh::build(&tris, m * scale);
         let order = &bvh.primitive_indices;
         assert_eq!(
             order.len(),
@@ -126,6 +127,7 @@ impl Geometry {
             colors: Vec::new(),
             uvs: Vec::new(),
             bvh: obvhs::cwbvh::CwBvh::default(),
+            tree,
         };
         for &i in order {
             let t = &input[i as usize];

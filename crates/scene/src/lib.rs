@@ -34,6 +34,7 @@
 //! ```
 
 mod bvh;
+mod bvh8;
 pub mod camera;
 pub mod dielectric;
 pub mod differential;
@@ -48,6 +49,7 @@ pub mod mirror;
 pub mod offset;
 pub mod ray;
 mod scene;
+mod traverse;
 pub mod schlick;
 pub mod specular;
 pub mod texture;

@@ -239,7 +239,11 @@ impl Scene {
     #[inline]
     pub fn intersect(&self, ray: &Ray) -> Option<Hit> {
         let g = &self.geometry;
-        let (id, t, b) = bvh::closest_uv(&g.bvh, &g.triangles, g.scale, ray)?;
+        let (id, t, b) = if bvh::diag_obvhs() {
+            bvh::closest_uv(&g.bvh, &g.triangles, g.scale, ray)?
+        } else {
+            bvh::closest8(&g.tree, &g.triangles, g.scale, ray)?
+        };
         Some(self.hit_record(id, t, b))
     }
 
@@ -248,7 +252,11 @@ impl Scene {
     #[inline]
     pub fn intersect_raw(&self, ray: &Ray) -> Option<(u32, f32)> {
         let g = &self.geometry;
-        bvh::closest(&g.bvh, &g.triangles, g.scale, ray)
+        if bvh::diag_obvhs() {
+            bvh::closest(&g.bvh, &g.triangles, g.scale, ray)
+        } else {
+            bvh::closest8(&g.tree, &g.triangles, g.scale, ray).map(|(i, t, _)| (i, t))
+        }
     }
 
     /// The triangles' world positions, in the scene's internal (BVH) order.
@@ -264,7 +272,11 @@ impl Scene {
     #[inline]
     pub fn occluded(&self, ray: &Ray) -> bool {
         let g = &self.geometry;
-        bvh::any(&g.bvh, &g.triangles, g.scale, ray)
+        if bvh::diag_obvhs() {
+            bvh::any(&g.bvh, &g.triangles, g.scale, ray)
+        } else {
+            bvh::any8(&g.tree, &g.triangles, g.scale, ray)
+        }
     }
 
     fn hit_record(&self, id: u32, t: f32, b: bvh::Barycentric) -> Hit {
@@ -433,5 +445,15 @@ mod tests {
         fn check<T: Send + Sync>() {}
         check::<super::Scene>();
         check::<super::Hit>();
+    }
+}
+
+impl Scene {
+    /// DIAGNOSTIC (temporary).
+    pub fn diag_set(v: bool) { bvh::DIAG.store(v, std::sync::atomic::Ordering::Relaxed); }
+    /// DIAGNOSTIC (temporary).
+    pub fn count_traversal(&self, ray: &Ray) -> (u32, u32) {
+        let g = &self.geometry;
+        bvh::count(&g.bvh, &g.triangles, g.scale, ray)
     }
 }

@@ -1,0 +1,344 @@
+//! An eight-wide BVH with exact f32 child boxes, traversed nearest child first.
+//!
+//! Built from obvhs's CWBVH (its topology: the same tree, the same leaves), with each child's
+//! box recomputed exactly from the padded triangle boxes below it instead of obvhs's 8-bit
+//! quantised one. The node test is then one subtraction and one multiplication per plane, with
+//! no decoding, and the children hit are visited in order of distance, so a child whose box
+//! starts beyond the closest hit found so far is never opened.
+//!
+//! Closest hits do not depend on the order triangles are tested in: of two triangles hit at
+//! exactly the same distance the one with the lower index wins, so any traversal (and any
+//! batch of rays) finds the same hit.
+
+use std::mem::MaybeUninit;
+
+use glam::Vec3A;
+use obvhs::aabb::Aabb;
+use obvhs::cwbvh::CwBvh;
+
+/// Lanes of a node.
+const WIDTH: usize = 8;
+
+/// Entries of the traversal stack: every level pushes at most `WIDTH - 1` entries besides the
+/// one it continues with, so this holds any tree of depth up to [`MAX_DEPTH`].
+const STACK: usize = 512;
+
+/// The deepest tree [`Bvh8::from_cwbvh`] accepts.
+pub const MAX_DEPTH: usize = (STACK - 1) / (WIDTH - 1);
+
+/// An entry: a node index, or a leaf (`LEAF` set) with its first primitive in the low 29 bits
+/// and its count (1 to 3) in bits 29 and 30.
+const LEAF: u32 = 1 << 31;
+
+/// Eight child boxes as planes (min x, y, z, then max x, y, z; empty lanes hold an inverted
+/// box that no ray enters) and the children's entries.
+#[derive(Clone, Copy, Debug)]
+#[repr(C, align(64))]
+struct Node {
+    planes: [[f32; WIDTH]; 6],
+    entries: [u32; WIDTH],
+}
+
+/// The tree: node 0 is the root.
+#[derive(Clone, Debug, Default)]
+pub struct Bvh8 {
+    nodes: Vec<Node>,
+}
+
+/// A ray prepared for the box tests: origin, inverse direction, and which plane of each axis
+/// it meets first.
+#[derive(Clone, Copy, Debug)]
+pub struct BoxRay {
+    origin: [f32; 3],
+    inv: [f32; 3],
+    /// Plane rows of the near (entry) and far (exit) side per axis.
+    near: [usize; 3],
+    far: [usize; 3],
+    pub t_max: f32,
+}
+
+/// obvhs's `ray::safe_inverse`: components below f32::EPSILON in magnitude are inverted as
+/// +-EPSILON. Box distances stay finite; the boxes are padded for what this shortens.
+#[inline]
+fn safe_inverse(x: f32) -> f32 {
+    if x.abs() <= f32::EPSILON {
+        x.signum() / f32::EPSILON
+    } else {
+        1.0 / x
+    }
+}
+
+impl BoxRay {
+    /// `direction` must have no negative zero (see `bvh::to_bvh_ray`).
+    #[inline]
+    pub fn new(origin: Vec3A, direction: Vec3A, t_max: f32) -> BoxRay {
+        let inv = [
+            safe_inverse(direction.x),
+            safe_inverse(direction.y),
+            safe_inverse(direction.z),
+        ];
+        let near = [0, 1, 2].map(|a| if inv[a] >= 0.0 { a } else { a + 3 });
+        BoxRay {
+            origin: origin.to_array(),
+            inv,
+            near,
+            far: near.map(|p| (p + 3) % 6),
+            t_max,
+        }
+    }
+}
+
+/// A tree too deep for the traversal stack.
+#[derive(Debug)]
+pub struct TooDeep(pub usize);
+
+impl Bvh8 {
+    /// The CWBVH's tree with exact boxes: `boxes[i]` is the box of primitive `i` in the
+    /// CWBVH's primitive order.
+    pub fn from_cwbvh(bvh: &CwBvh, boxes: &[Aabb]) -> Result<Bvh8, TooDeep> {
+        let mut out = Bvh8 {
+            nodes: Vec::with_capacity(bvh.nodes.len()),
+        };
+        if bvh.nodes.is_empty() {
+            return Ok(out);
+        }
+        let mut depth = 0;
+        out.convert(bvh, boxes, 0, 1, &mut depth);
+        if depth > MAX_DEPTH {
+            return Err(TooDeep(depth));
+        }
+        Ok(out)
+    }
+
+    /// Appends node `index` of `bvh` (and its subtree), returns its index here and its box.
+    fn convert(
+        &mut self,
+        bvh: &CwBvh,
+        boxes: &[Aabb],
+        index: usize,
+        level: usize,
+        depth: &mut usize,
+    ) -> (u32, Aabb) {
+        *depth = (*depth).max(level);
+        let here = self.nodes.len();
+        self.nodes.push(Node {
+            planes: [
+                [f32::INFINITY; WIDTH],
+                [f32::INFINITY; WIDTH],
+                [f32::INFINITY; WIDTH],
+                [f32::NEG_INFINITY; WIDTH],
+                [f32::NEG_INFINITY; WIDTH],
+                [f32::NEG_INFINITY; WIDTH],
+            ],
+            entries: [0; WIDTH],
+        });
+        let node = bvh.nodes[index];
+        let mut total = Aabb::empty();
+        for (lane, c) in (0..WIDTH).filter(|&c| !node.is_child_empty(c)).enumerate() {
+            let (entry, b) = if node.is_leaf(c) {
+                let (first, count) = node.child_primitives(c);
+                let mut b = Aabb::empty();
+                for p in first..first + count {
+                    b = b.union(&boxes[p as usize]);
+                }
+                (LEAF | (count << 29) | first, b)
+            } else {
+                let child = node.child_node_index(c) as usize;
+                self.convert(bvh, boxes, child, level + 1, depth)
+            };
+            let n = &mut self.nodes[here];
+            for a in 0..3 {
+                n.planes[a][lane] = b.min[a];
+                n.planes[a + 3][lane] = b.max[a];
+            }
+            n.entries[lane] = entry;
+            total = total.union(&b);
+        }
+        (here as u32, total)
+    }
+
+    /// Closest hit with `t` in (0, `ray.t_max`): `intersect(primitive, t_max)` returns the
+    /// primitive's hit distance, when it is at most `t_max`, with what the caller keeps of the
+    /// hit. Of equal distances the lowest primitive index wins.
+    #[inline(always)]
+    pub fn closest<T: Copy + Default>(
+        &self,
+        ray: &BoxRay,
+        mut intersect: impl FnMut(u32, f32) -> Option<(f32, T)>,
+    ) -> Option<(u32, f32, T)> {
+        // Index 0 until a hit: a hit at exactly t_max (tied with "nothing") is not taken.
+        let mut best = (0u32, ray.t_max, T::default());
+        let mut stack = Stack::new();
+        if self.nodes.is_empty() {
+            return None;
+        }
+        let mut entry = 0u32;
+        loop {
+            if entry & LEAF != 0 {
+                let first = entry & ((1 << 29) - 1);
+                for id in first..first + ((entry >> 29) & 3) {
+                    if let Some((t, x)) = intersect(id, best.1)
+                        && (t < best.1 || (t == best.1 && id < best.0))
+                    {
+                        best = (id, t, x);
+                    }
+                }
+            } else {
+                let node = &self.nodes[entry as usize];
+                let (mask, tnear) = hits(node, ray, best.1);
+                stack.push_children(node, mask, &tnear);
+            }
+            // The nearest entry not beyond the closest hit.
+            loop {
+                let Some((e, t)) = stack.pop() else {
+                    return (best.1 < ray.t_max).then_some(best);
+                };
+                if t <= best.1 {
+                    entry = e;
+                    break;
+                }
+            }
+        }
+    }
+
+    /// Whether any primitive is hit with `t` in (0, `ray.t_max`): `intersect(primitive, t_max)`
+    /// returns its hit distance when it is at most `t_max`. Stops at the first.
+    #[inline(always)]
+    pub fn any(&self, ray: &BoxRay, mut intersect: impl FnMut(u32, f32) -> Option<f32>) -> bool {
+        let mut stack = Stack::new();
+        if self.nodes.is_empty() {
+            return false;
+        }
+        let mut entry = 0u32;
+        loop {
+            if entry & LEAF != 0 {
+                let first = entry & ((1 << 29) - 1);
+                for id in first..first + ((entry >> 29) & 3) {
+                    if intersect(id, ray.t_max).is_some_and(|t| t < ray.t_max) {
+                        return true;
+                    }
+                }
+            } else {
+                let node = &self.nodes[entry as usize];
+                let (mask, tnear) = hits(node, ray, ray.t_max);
+                stack.push_children(node, mask, &tnear);
+            }
+            match stack.pop() {
+                Some((e, _)) => entry = e,
+                None => return false,
+            }
+        }
+    }
+}
+
+/// The traversal stack: entries with the distance at which the ray enters their box.
+struct Stack {
+    items: [MaybeUninit<(u32, f32)>; STACK],
+    len: usize,
+}
+
+impl Stack {
+    #[inline(always)]
+    fn new() -> Stack {
+        Stack {
+            items: [MaybeUninit::uninit(); STACK],
+            len: 0,
+        }
+    }
+
+    #[inline(always)]
+    fn pop(&mut self) -> Option<(u32, f32)> {
+        if self.len == 0 {
+            return None;
+        }
+        self.len -= 1;
+        // SAFETY: entries below `len` were written by `push_children`.
+        Some(unsafe { self.items[self.len].assume_init() })
+    }
+
+    /// Pushes the children in `mask` so that the nearest is on top.
+    #[inline(always)]
+    fn push_children(&mut self, node: &Node, mask: u32, tnear: &[f32; WIDTH]) {
+        let start = self.len;
+        let mut m = mask;
+        while m != 0 {
+            let lane = m.trailing_zeros() as usize;
+            m &= m - 1;
+            let item = (node.entries[lane], tnear[lane]);
+            // Insertion into the descending run pushed so far (usually one to three long).
+            let mut i = self.len;
+            // Bounded by the tree's depth (checked when it was built).
+            debug_assert!(i < STACK);
+            while i > start {
+                // SAFETY: start..len were written above.
+                let below = unsafe { self.items[i - 1].assume_init() };
+                if below.1 >= item.1 {
+                    break;
+                }
+                self.items[i] = MaybeUninit::new(below);
+                i -= 1;
+            }
+            self.items[i] = MaybeUninit::new(item);
+            self.len += 1;
+        }
+    }
+}
+
+/// The lanes whose box the ray enters before leaving it within [0, `t_max`], and the entry
+/// distances.
+#[inline(always)]
+fn hits(node: &Node, ray: &BoxRay, t_max: f32) -> (u32, [f32; WIDTH]) {
+    #[cfg(target_arch = "x86_64")]
+    {
+        hits_sse(node, ray, t_max)
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    {
+        let mut mask = 0;
+        let mut tnear = [0.0; WIDTH];
+        for lane in 0..WIDTH {
+            let mut t0 = 0.0f32;
+            let mut t1 = t_max;
+            for a in 0..3 {
+                let n = (node.planes[ray.near[a]][lane] - ray.origin[a]) * ray.inv[a];
+                let f = (node.planes[ray.far[a]][lane] - ray.origin[a]) * ray.inv[a];
+                t0 = t0.max(n);
+                t1 = t1.min(f);
+            }
+            tnear[lane] = t0;
+            mask |= ((t0 <= t1) as u32) << lane;
+        }
+        (mask, tnear)
+    }
+}
+
+#[cfg(target_arch = "x86_64")]
+#[inline(always)]
+fn hits_sse(node: &Node, ray: &BoxRay, t_max: f32) -> (u32, [f32; WIDTH]) {
+    use std::arch::x86_64::*;
+    // SAFETY: SSE2 is part of x86_64; every load reads 4 floats inside a plane row (rows are
+    // 32 bytes, the node 64-byte aligned, so the loads are aligned).
+    unsafe {
+        let mut tnear = [0.0f32; WIDTH];
+        let mut mask = 0u32;
+        let zero = _mm_setzero_ps();
+        let tm = _mm_set1_ps(t_max);
+        let o = ray.origin.map(|v| _mm_set1_ps(v));
+        let inv = ray.inv.map(|v| _mm_set1_ps(v));
+        for half in 0..2 {
+            let row = |p: usize| _mm_load_ps(node.planes[p].as_ptr().add(4 * half));
+            let slab = |a: usize, p: usize| _mm_mul_ps(_mm_sub_ps(row(p), o[a]), inv[a]);
+            let t0 = _mm_max_ps(
+                _mm_max_ps(slab(0, ray.near[0]), slab(1, ray.near[1])),
+                _mm_max_ps(slab(2, ray.near[2]), zero),
+            );
+            let t1 = _mm_min_ps(
+                _mm_min_ps(slab(0, ray.far[0]), slab(1, ray.far[1])),
+                _mm_min_ps(slab(2, ray.far[2]), tm),
+            );
+            _mm_storeu_ps(tnear.as_mut_ptr().add(4 * half), t0);
+            mask |= (_mm_movemask_ps(_mm_cmple_ps(t0, t1)) as u32) << (4 * half);
+        }
+        (mask, tnear)
+    }
+}
