@@ -1,7 +1,7 @@
 //! Grazing light and grazing views: a light 1e-3 above the floor and 1e-3 above the ring's
 //! rim, and eye rays meeting the floor at angles down to 5e-5 rad.
 
-use caustic_render::closed_form::MirrorSetup;
+use caustic_compare::closed_form::MirrorSetup;
 use glam::{DVec3, Vec3};
 use photon_map::PhotonMap;
 use scene::{Material, Ray};
@@ -97,7 +97,8 @@ fn light_grazing_the_floor_and_the_rim_lights_the_floor_within_1e_minus_3() {
 fn views_at_grazing_angles_hit_and_shade_the_floor_as_in_f64() {
     // The caustic photons of the closed form (analytic, independent of the tracer).
     let setup = MirrorSetup::canonical();
-    let photons = setup.photons(200_000, 4);
+    let mut rng = caustic_render::sampling::Rng::new(4, 0x6d69_7272_6f72);
+    let photons = setup.photons(200_000, || rng.next_f32());
     let map = PhotonMap::balanced_in_memory(photons, 200_000);
     for floor in [
         MaterialSpec::Lambert {

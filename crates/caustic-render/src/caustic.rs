@@ -2,7 +2,7 @@
 //! paper's disc of N photons, the pixel's footprint, or the larger of the footprint and a
 //! small disc) and the map searches that gather its photons.
 //!
-//! The footprint estimate (DESIGN.md, "Beyond the paper"):
+//! The footprint estimate (docs/algorithm.md, "The pixel-footprint estimate"):
 //!
 //! ```text
 //! L_pixel(x, w_r) ~= 1/A * sum_{p in footprint} f_r(x, w_r, w_p) dPhi_p
@@ -65,12 +65,18 @@ impl Brdf<'_> {
 }
 
 impl<'a> CausticMap<'a> {
-    /// None for an empty map: then there is no caustic pass at all.
-    pub fn new(map: &'a PhotonMap, estimate: EstimateSettings) -> Option<CausticMap<'a>> {
+    /// None for an empty map: then there is no caustic pass at all. A search for more photons
+    /// than the map holds (`nearest` or `min_photons` above its size) is cut to one more than
+    /// it holds: it still never fills, so every estimate is the same, and its buffers no
+    /// larger than the map.
+    pub fn new(map: &'a PhotonMap, mut estimate: EstimateSettings) -> Option<CausticMap<'a>> {
         let (lo, hi) = map.bounds()?;
         if map.is_empty() {
             return None;
         }
+        let cap = map.len().saturating_add(1);
+        estimate.nearest = estimate.nearest.min(cap);
+        estimate.min_photons = estimate.min_photons.min(cap);
         let grow = Vec3::splat(estimate.max_radius);
         Some(CausticMap {
             map,

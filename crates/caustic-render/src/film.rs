@@ -8,6 +8,9 @@
 //! - `specular`: the part of `beauty` reached through at least one mirror or dielectric bounce
 //!   (so it overlaps `direct` and `caustic`; `beauty - specular` is what receivers seen directly
 //!   contribute).
+//! - `receiver`: the fraction of the pixel's samples whose eye ray's first hit is a material that
+//!   receives caustics (a mask: the pixels where comparing the caustic layer with a reference
+//!   means something, without the scene).
 
 use glam::Vec3;
 
@@ -21,6 +24,8 @@ pub struct Sample {
     /// Photons the caustic estimates used (the estimate's own noise is about one over its
     /// square root).
     pub photons: u32,
+    /// Whether the eye ray's first hit receives caustics.
+    pub receiver: bool,
 }
 
 impl Sample {
@@ -39,6 +44,8 @@ pub struct PixelSum {
     pub direct: Vec3,
     pub caustic: Vec3,
     pub specular: Vec3,
+    /// Samples whose first hit receives caustics.
+    pub receivers: u32,
     pub samples: u32,
     /// The per-pixel caustic paths: their caustic, its part through a specular bounce, count.
     pub pixel_caustic: Vec3,
@@ -58,6 +65,7 @@ impl PixelSum {
         self.direct += s.direct;
         self.caustic += s.caustic;
         self.specular += s.specular;
+        self.receivers += u32::from(s.receiver);
         self.samples += 1;
         self.photons += s.photons as u64;
         true
@@ -80,6 +88,7 @@ impl PixelSum {
         self.direct += other.direct;
         self.caustic += other.caustic;
         self.specular += other.specular;
+        self.receivers += other.receivers;
         self.samples += other.samples;
         self.pixel_caustic += other.pixel_caustic;
         self.pixel_specular += other.pixel_specular;
@@ -115,6 +124,8 @@ impl PixelSum {
             m.caustic += self.pixel_caustic * inv;
             m.specular += self.pixel_specular * inv;
         }
+        // Every sample's first hit receives caustics (the fraction is in `Layers`).
+        m.receiver = self.samples > 0 && self.receivers == self.samples;
         m
     }
 }
@@ -128,6 +139,8 @@ pub struct Layers {
     pub direct: Vec<Vec3>,
     pub caustic: Vec<Vec3>,
     pub specular: Vec<Vec3>,
+    /// Fraction of each pixel's samples whose first hit receives caustics.
+    pub receiver: Vec<f32>,
 }
 
 impl Layers {
@@ -142,6 +155,16 @@ impl Layers {
             direct: means.iter().map(|m| m.direct).collect(),
             caustic: means.iter().map(|m| m.caustic).collect(),
             specular: means.iter().map(|m| m.specular).collect(),
+            receiver: sums
+                .iter()
+                .map(|s| {
+                    if s.samples == 0 {
+                        0.0
+                    } else {
+                        s.receivers as f32 / s.samples as f32
+                    }
+                })
+                .collect(),
         }
     }
 
@@ -162,6 +185,7 @@ mod tests {
             caustic: Vec3::splat(2.0),
             specular: Vec3::ZERO,
             photons: 3,
+            receiver: true,
         }));
         assert!(!p.add(&Sample {
             direct: Vec3::new(f32::NAN, 0.0, 0.0),
@@ -174,6 +198,7 @@ mod tests {
         assert_eq!(p.samples, 1);
         let l = Layers::from_sums(1, 1, &[p, PixelSum::default()][..1]);
         assert_eq!(l.beauty[0], Vec3::splat(3.0));
+        assert_eq!(l.receiver[0], 1.0, "the dropped samples do not count");
     }
 
     #[test]
@@ -185,6 +210,7 @@ mod tests {
                 caustic: Vec3::new(0.3, 1e-3 * i as f32, 7.0),
                 specular: Vec3::splat(0.05),
                 photons: i,
+                receiver: i % 2 == 0,
             });
         }
         let l = Layers::from_sums(1, 1, &[p]);
@@ -212,6 +238,7 @@ mod tests {
             (Vec3::splat(2.0), Vec3::splat(5.0), Vec3::ONE)
         );
         assert_eq!(q.photons_per_estimate(), 40.0);
+        assert_eq!(l.receiver[0], 4.0 / 7.0);
         let empty = Layers::from_sums(1, 1, &[PixelSum::default()]);
         assert_eq!(empty.beauty[0], Vec3::ZERO);
     }

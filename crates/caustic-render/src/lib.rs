@@ -34,7 +34,6 @@
 
 pub mod adaptive;
 pub mod caustic;
-pub mod closed_form;
 pub mod estimate;
 pub mod film;
 pub mod output;

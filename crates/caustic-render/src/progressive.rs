@@ -1,4 +1,4 @@
-//! Progressive maps (DESIGN.md, "Beyond the paper"): independent photon maps (other seeds, or
+//! Progressive maps (docs/algorithm.md): independent photon maps (other seeds, or
 //! the shards of one trace each balanced on its own) rendered in turn, one in memory at a time,
 //! their caustic estimates accumulated with weights proportional to their emitted photons, so
 //! the image after k maps is the estimate from all their photons and a render can be stopped
@@ -97,6 +97,7 @@ impl Accumulation {
                 .map(|(&d, &c)| d + c * inv)
                 .collect(),
             caustic,
+            receiver: direct.receiver.clone(),
         }
     }
 
@@ -136,6 +137,7 @@ mod tests {
             direct: vec![Vec3::ZERO; n],
             caustic: vec![Vec3::splat(c); n],
             specular: vec![Vec3::splat(spec); n],
+            receiver: vec![1.0; n],
         }
     }
 

@@ -1,4 +1,4 @@
-//! The caustic layer of the mirror scene against its closed form (SCENES.md), with photons
+//! The caustic layer of the mirror scene against its closed form (docs/scenes.md), with photons
 //! generated analytically (independent of the photon tracer). The full-size target (1e6
 //! photons, N = 500: bias within 1%, RMS within 6%) is measured by scripts/mirror-error; here a
 //! smaller image and N = 200, with bounds loosened accordingly: the bias allows N/(N-1) - 1 =
@@ -7,7 +7,7 @@
 
 mod common;
 
-use caustic_render::closed_form::{MirrorSetup, caustic_error};
+use caustic_compare::closed_form::{MirrorSetup, caustic_error};
 use caustic_render::estimate::{EstimateSettings, Kernel};
 use glam::Vec3;
 use photon_map::PhotonMap;
@@ -16,22 +16,20 @@ use scene::Material;
 fn check(floor: Material, emitted: u64, nearest: usize, bias_max: f64, rms_max: f64) {
     let scene = common::mirror_scene(floor, 160, 120);
     let setup = MirrorSetup::canonical();
-    let photons = setup.photons(emitted, 11);
+    let mut rng = caustic_render::sampling::Rng::new(11, 0x6d69_7272_6f72);
+    let photons = setup.photons(emitted, || rng.next_f32());
     assert!(photons.len() as u64 > emitted / 10);
     let map = PhotonMap::balanced_in_memory(photons, emitted);
     let t = std::time::Instant::now();
     let layers = common::render(&scene, &map, nearest, 0.25, 1);
     eprintln!("render {:.2} s", t.elapsed().as_secs_f64());
-    let err = caustic_error(&scene, &scene.cameras[0], &layers.caustic, &setup, 3, 0.1);
+    let err = caustic_error(&scene, &scene.cameras[0], &layers.caustic, &setup, 3, 0.1).unwrap();
     eprintln!("{floor:?}: {err:?}");
     assert!(err.pixels > 2000, "{err:?}");
-    assert!(err.mean_relative_bias.abs() < bias_max, "{err:?}");
-    assert!(err.relative_rms < rms_max, "{err:?}");
+    assert!(err.bias.abs() < bias_max, "{err:?}");
+    assert!(err.rel_rmse < rms_max, "{err:?}");
     // A kNN estimate's own relative noise is about 1/sqrt(N) per pixel.
-    assert!(
-        err.pixel_relative_rms < 1.3 / (nearest as f64).sqrt(),
-        "{err:?}"
-    );
+    assert!(err.pixel_rel_rms < 1.3 / (nearest as f64).sqrt(), "{err:?}");
     // Beauty is exactly direct + caustic.
     for i in 0..layers.beauty.len() {
         assert_eq!(layers.beauty[i], layers.direct[i] + layers.caustic[i]);
@@ -78,13 +76,15 @@ fn check_footprint(floor: Material, kernel: Kernel) {
         ..EstimateSettings::knn(100, 0.25)
     };
     let render = |seed| {
-        let map = PhotonMap::balanced_in_memory(setup.photons(emitted, seed), emitted);
+        let mut rng = caustic_render::sampling::Rng::new(seed, 0x6d69_7272_6f72);
+        let map = PhotonMap::balanced_in_memory(setup.photons(emitted, || rng.next_f32()), emitted);
         common::render_counted(&scene, &map, estimate, 1)
     };
     let (a, counters) = render(11);
     let (b, _) = render(12);
-    let error =
-        |caustic: &[Vec3]| caustic_error(&scene, &scene.cameras[0], caustic, &setup, 3, 0.1);
+    let error = |caustic: &[Vec3]| {
+        caustic_error(&scene, &scene.cameras[0], caustic, &setup, 3, 0.1).unwrap()
+    };
     let ea = error(&a.caustic);
     let mean: Vec<Vec3> = a
         .caustic
@@ -102,13 +102,10 @@ fn check_footprint(floor: Material, kernel: Kernel) {
     if kernel == Kernel::Footprint {
         assert_eq!(counters.disc_estimates, 0);
     }
-    assert!(ea.mean_relative_bias.abs() < 0.005, "{ea:?}");
-    assert!(em.mean_relative_bias.abs() < 0.005, "{em:?}");
-    assert!(em.relative_rms < 0.8 * ea.relative_rms, "{ea:?} {em:?}");
-    assert!(
-        em.pixel_relative_rms < 0.8 * ea.pixel_relative_rms,
-        "{ea:?} {em:?}"
-    );
+    assert!(ea.bias.abs() < 0.005, "{ea:?}");
+    assert!(em.bias.abs() < 0.005, "{em:?}");
+    assert!(em.rel_rmse < 0.8 * ea.rel_rmse, "{ea:?} {em:?}");
+    assert!(em.pixel_rel_rms < 0.8 * ea.pixel_rel_rms, "{ea:?} {em:?}");
 }
 
 #[test]

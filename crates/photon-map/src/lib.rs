@@ -53,7 +53,7 @@ pub use format::{
     StreamReader, StreamWriter, Trailer, TreeLayout, read_stream, write_map,
 };
 pub use huge_pages::advise_huge_pages;
-pub use identity::scene_hash;
+pub use identity::{scene_hash, scene_hash_of};
 pub use map::PhotonMap;
 pub use merge::merge_headers;
 pub use nearest::{NearestPhotons, brute_force, dist2};

@@ -1,4 +1,4 @@
-//! The four kinds of material (plus black) and the glTF mapping of SCENES.md, tested in order:
+//! The four kinds of material (plus black) and the glTF mapping of docs/scenes.md, tested in order:
 //! smooth dielectric, perfect mirror, Schlick receiver, Lambertian receiver.
 
 use glam::Vec3;
@@ -71,7 +71,7 @@ pub struct MaterialDesc {
 /// is ignored with a warning.
 pub const SMOOTH_ROUGHNESS: f32 = 0.1;
 
-/// Maps a glTF material to one of ours exactly as SCENES.md says, with the glTF defaults for
+/// Maps a glTF material to one of ours exactly as docs/scenes.md says, with the glTF defaults for
 /// absent factors (metallic 1, roughness 1, baseColor 1, ior 1.5). Returns the material and
 /// warnings; an error for values that make no sense (a sigma outside (0, 1]).
 pub fn map_material(d: &MaterialDesc) -> Result<(Material, Vec<String>), String> {
@@ -98,12 +98,20 @@ pub fn map_material(d: &MaterialDesc) -> Result<(Material, Vec<String>), String>
             ));
         }
         let absorption = match d.attenuation {
-            Some((color, dist)) if dist.is_finite() && dist > 0.0 => {
+            // glTF's default: no absorption.
+            Some((_, dist)) if dist == f32::INFINITY => Vec3::ZERO,
+            Some((color, dist)) if dist > 0.0 && color.is_finite() => {
                 // A zero channel would be infinite absorption; 1e-6 is opaque enough.
                 let c = color.clamp(Vec3::splat(1e-6), Vec3::ONE);
                 Vec3::new(-c.x.ln(), -c.y.ln(), -c.z.ln()) / dist
             }
-            _ => Vec3::ZERO,
+            Some((color, dist)) => {
+                return Err(format!(
+                    "KHR_materials_volume attenuationDistance {dist} (colour {color}) is not a \
+                     positive distance with a finite colour"
+                ));
+            }
+            None => Vec3::ZERO,
         };
         let priority = d
             .priority

@@ -2,6 +2,7 @@
 
 use std::path::PathBuf;
 
+mod limits;
 mod run;
 
 use anyhow::{Context, Result, bail};
@@ -37,6 +38,7 @@ enum FilterArg {
 ///
 /// Writes a one-part float32 EXR (channels R,G,B = beauty; direct.*, caustic.*, specular.*)
 /// in W/(m^2 sr), no exposure applied, and an sRGB PNG preview of the beauty layer.
+/// receiver.Y is the fraction of a pixel's samples whose first hit receives caustics.
 /// Layers: direct and caustic are summed along the whole specular eye path;
 /// beauty = direct + caustic; specular = the part of beauty reached through at least one
 /// mirror or glass bounce.
@@ -96,8 +98,8 @@ struct Cli {
     #[arg(long, value_enum, default_value_t = EstimateArg::Auto)]
     estimate: EstimateArg,
 
-    /// N of the paper's estimate (--estimate knn, and wherever a footprint is unusable):
-    /// photons used by each caustic radiance estimate.
+    /// N of the paper's estimate (--estimate knn; and --estimate footprint where a footprint
+    /// is unusable): photons used by each caustic radiance estimate.
     #[arg(long, default_value_t = 100)]
     nearest: usize,
 
@@ -204,9 +206,7 @@ fn main() -> std::process::ExitCode {
 fn real_main() -> Result<()> {
     let cli = Cli::parse();
     if let Some(n) = cli.threads {
-        if n == 0 {
-            bail!("--threads must be at least 1");
-        }
+        limits::check_threads(n)?;
         rayon::ThreadPoolBuilder::new()
             .num_threads(n)
             .build_global()?;
@@ -249,12 +249,8 @@ fn real_main() -> Result<()> {
     opts.stats = cli.stats.clone();
     let stats = run(&opts, |line| eprintln!("{TOOL}: {line}"))?;
     if let Some(path) = &cli.stats {
-        tool_support::write_json(path, &stats).with_context(|| {
-            format!(
-                "the images were written, but not the statistics {}",
-                path.display()
-            )
-        })?;
+        tool_support::write_json(path, &stats)
+            .context("the images are written and in place, but not the statistics")?;
     }
     Ok(())
 }
