@@ -57,7 +57,7 @@ fn random_ray(lo: Vec3, hi: Vec3, k: u64) -> Ray {
 }
 
 /// Closest-hit rays per second over `n` rays (ray generation included, as in tracing), with
-/// the raw obvhs query (`full`: false) or with the hit record the tracer uses (`full`: true).
+/// the raw query (`full`: false) or with the hit record the tracer uses (`full`: true).
 fn ray_rate(scene: &Scene, n: u64, full: bool) -> f64 {
     let (lo, hi) = scene.bounds();
     let task = 4096;

@@ -1,6 +1,6 @@
 //! Closest-hit rays per second through the scene layer (`Scene::intersect`, full hit record)
-//! against obvhs's raw traversal on the same rays: (a) the scene's own BVH without the hit
-//! record (`Scene::intersect_raw`) and (b) a CWBVH built directly with obvhs over the same
+//! against raw queries on the same rays: (a) the scene's own BVH (eight-wide, exact boxes)
+//! without the hit record (`Scene::intersect_raw`) and (b) a CWBVH built directly with obvhs over the same
 //! world-space triangles, traversed as obvhs's examples do (its Moeller-Trumbore test on tight
 //! boxes, where the scene uses the watertight test on slightly padded boxes: (b) includes that
 //! cost, (a) does not). 1 and 2 threads.

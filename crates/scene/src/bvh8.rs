@@ -58,7 +58,8 @@ pub struct BoxRay {
 }
 
 /// obvhs's `ray::safe_inverse`: components below f32::EPSILON in magnitude are inverted as
-/// +-EPSILON. Box distances stay finite; the boxes are padded for what this shortens.
+/// +-1 / EPSILON, so box distances stay finite (no 0 x infinity) and the boxes accepted are the
+/// ones obvhs's traversal accepted for such rays.
 #[inline]
 fn safe_inverse(x: f32) -> f32 {
     if x.abs() <= f32::EPSILON {
@@ -91,6 +92,16 @@ impl BoxRay {
 /// A tree too deep for the traversal stack.
 #[derive(Debug)]
 pub struct TooDeep(pub usize);
+
+impl std::fmt::Display for TooDeep {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(
+            f,
+            "BVH {} levels deep (at most {MAX_DEPTH} are traversed)",
+            self.0
+        )
+    }
+}
 
 impl Bvh8 {
     /// The CWBVH's tree with exact boxes: `boxes[i]` is the box of primitive `i` in the
@@ -340,5 +351,83 @@ fn hits_sse(node: &Node, ray: &BoxRay, t_max: f32) -> (u32, [f32; WIDTH]) {
             mask |= (_mm_movemask_ps(_mm_cmple_ps(t0, t1)) as u32) << (4 * half);
         }
         (mask, tnear)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use obvhs::BvhBuildParams;
+    use obvhs::cwbvh::builder::build_cwbvh;
+    use std::time::Duration;
+
+    /// A row of unit boxes along x, built into a tree: (tree, primitive order).
+    fn row(n: usize) -> (Bvh8, Vec<u32>, Vec<Aabb>) {
+        let boxes: Vec<Aabb> = (0..n)
+            .map(|i| {
+                let lo = Vec3A::new(i as f32 * 2.0, 0.0, 0.0);
+                Aabb::new(lo, lo + Vec3A::ONE)
+            })
+            .collect();
+        let cw = build_cwbvh(
+            &boxes,
+            BvhBuildParams::medium_build(),
+            &mut Duration::default(),
+        );
+        let ordered: Vec<Aabb> = cw
+            .primitive_indices
+            .iter()
+            .map(|&i| boxes[i as usize])
+            .collect();
+        let tree = Bvh8::from_cwbvh(&cw, &ordered).unwrap();
+        (tree, cw.primitive_indices, boxes)
+    }
+
+    /// Every primitive is reached, and the closest one is the one whose box a ray along the
+    /// row enters first (the callback reports the box entry distance).
+    #[test]
+    fn closest_is_the_nearest_box_and_any_finds_one() {
+        let n = 200;
+        let (tree, order, boxes) = row(n);
+        let ray = BoxRay::new(Vec3A::new(-1.0, 0.5, 0.5), Vec3A::X, f32::INFINITY);
+        let mut seen = vec![false; n];
+        let hit = tree.closest(&ray, |id, t_max| {
+            seen[id as usize] = true;
+            let t = boxes[order[id as usize] as usize].min.x + 1.0;
+            (t <= t_max).then_some((t, ()))
+        });
+        let (id, t, ()) = hit.unwrap();
+        assert_eq!(order[id as usize], 0);
+        assert_eq!(t, 1.0);
+        // Nearest first: far leaves are culled once the first box is hit.
+        assert!(seen.iter().filter(|&&s| s).count() < n / 4);
+        assert!(tree.any(&ray, |_, _| Some(0.5)));
+        let away = BoxRay::new(Vec3A::new(-1.0, 0.5, 0.5), -Vec3A::X, f32::INFINITY);
+        assert!(!tree.any(&away, |_, _| Some(0.5)));
+        assert!(tree.closest(&away, |_, _| Some((0.5, ()))).is_none());
+    }
+
+    /// Of primitives hit at exactly the same distance the lowest index wins, whatever order
+    /// the traversal tests them in: 100 copies of one box, each reporting a hit where the ray
+    /// enters it, from several directions.
+    #[test]
+    fn ties_go_to_the_lowest_index() {
+        let boxes = vec![Aabb::new(Vec3A::ZERO, Vec3A::ONE); 100];
+        let cw = build_cwbvh(
+            &boxes,
+            BvhBuildParams::medium_build(),
+            &mut Duration::default(),
+        );
+        let tree = Bvh8::from_cwbvh(&cw, &boxes).unwrap();
+        for dir in [Vec3A::X, -Vec3A::X, Vec3A::Y, -Vec3A::Z] {
+            let ray = BoxRay::new(Vec3A::splat(0.5) - 2.0 * dir, dir, f32::INFINITY);
+            let mut tested = 0;
+            let hit = tree.closest(&ray, |_, t_max| {
+                tested += 1;
+                (1.5 <= t_max).then_some((1.5, ()))
+            });
+            assert_eq!(hit.map(|h| (h.0, h.1)), Some((0, 1.5)));
+            assert_eq!(tested, 100);
+        }
     }
 }

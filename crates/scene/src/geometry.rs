@@ -3,6 +3,7 @@
 use glam::{Vec2, Vec3, Vec3A};
 use obvhs::triangle::Triangle;
 
+use crate::bvh8::TooDeep;
 use crate::watertight::Soa;
 use crate::{bvh, offset};
 
@@ -68,7 +69,6 @@ pub(crate) const TEXTURED: u32 = 4;
 
 /// Triangles reordered once to the BVH's primitive order, so traversal indexes them directly.
 pub struct Geometry {
-    pub(crate) bvh: obvhs::cwbvh::CwBvh,
     pub(crate) tree: crate::bvh8::Bvh8,
     /// In BVH coordinates: world times `scale` (see [`bvh::normalising_scale`]).
     pub(crate) triangles: Vec<Packed>,
@@ -84,7 +84,8 @@ pub struct Geometry {
 }
 
 impl Geometry {
-    /// Builds from triangles that passed [`check`]; `None` when `input` is empty.
+    /// Builds from triangles that passed [`check`]; `Ok(None)` when `input` is empty, an
+    /// error when the tree is too deep to traverse (never seen: degenerate geometry only).
     /// `ids[i]` is the id reported for `input[i]` in hits. `uvs` is empty or holds, for each
     /// input triangle, the texture coordinates of its material's base-colour texture (`None`:
     /// not textured).
@@ -92,9 +93,9 @@ impl Geometry {
         input: &[TriangleDesc],
         ids: &[u32],
         uvs: &[Option<[Vec2; 3]>],
-    ) -> Option<Geometry> {
+    ) -> Result<Option<Geometry>, TooDeep> {
         if input.is_empty() {
-            return None;
+            return Ok(None);
         }
         let m = input
             .iter()
@@ -109,8 +110,7 @@ impl Geometry {
                 v2: Vec3A::from(t.positions[2]) * scale,
             })
             .collect();
-        let (bvh, tree) = bvh::build(&tris, m * scale);
-        let order = &bvh.primitive_indices;
+        let (tree, order) = bvh::build(&tris, m * scale)?;
         assert_eq!(
             order.len(),
             input.len(),
@@ -126,10 +126,9 @@ impl Geometry {
             shading: Vec::new(),
             colors: Vec::new(),
             uvs: Vec::new(),
-            bvh: obvhs::cwbvh::CwBvh::default(),
             tree,
         };
-        for &i in order {
+        for &i in &order {
             let t = &input[i as usize];
             let p = t.positions;
             let face = (p[1] - p[0]).cross(p[2] - p[0]).normalize_or(Vec3::Y);
@@ -173,8 +172,7 @@ impl Geometry {
                 g.uvs.push(uv.unwrap_or([Vec2::ZERO; 3]));
             }
         }
-        g.bvh = bvh;
-        Some(g)
+        Ok(Some(g))
     }
 
     pub fn len(&self) -> usize {

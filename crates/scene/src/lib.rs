@@ -1,6 +1,6 @@
 //! The scene library shared by the photon tracer and the renderer: glTF 2.0 loading (meshes,
 //! cameras, KHR_lights_punctual lights, materials mapped as in docs/scenes.md), ray casting over an
-//! obvhs CWBVH with a watertight triangle test (Woop, Benthin and Wald: no ray slips between
+//! eight-wide BVH (obvhs-built, exact boxes) with a watertight triangle test (Woop, Benthin and Wald: no ray slips between
 //! triangles sharing an edge) and scale-independent self-intersection avoidance, and the
 //! materials of the paper: perfect mirror, smooth dielectric (with nested media), Lambert and
 //! Schlick.
@@ -49,7 +49,6 @@ pub mod mirror;
 pub mod offset;
 pub mod ray;
 mod scene;
-mod traverse;
 pub mod schlick;
 mod source;
 pub mod specular;

@@ -212,7 +212,9 @@ impl Scene {
                 hi = hi.max(p);
             }
         }
-        let geometry = Geometry::build(&kept, &ids, &kept_uvs).expect("non-empty");
+        let geometry = Geometry::build(&kept, &ids, &kept_uvs)
+            .map_err(|e| SceneError::new(name, e.to_string()))?
+            .expect("non-empty");
         Ok(Scene {
             cameras,
             lights,
@@ -245,24 +247,16 @@ impl Scene {
     #[inline]
     pub fn intersect(&self, ray: &Ray) -> Option<Hit> {
         let g = &self.geometry;
-        let (id, t, b) = if bvh::diag_obvhs() {
-            bvh::closest_uv(&g.bvh, &g.triangles, g.scale, ray)?
-        } else {
-            bvh::closest8(&g.tree, &g.triangles, g.scale, ray)?
-        };
+        let (id, t, b) = bvh::closest_uv(&g.tree, &g.triangles, g.scale, ray)?;
         Some(self.hit_record(id, t, b))
     }
 
-    /// The raw obvhs closest hit, (index in BVH order, t), without the hit record: the
+    /// The raw closest hit, (index in BVH order, t), without the hit record: the
     /// baseline the benchmarks compare [`Scene::intersect`] with.
     #[inline]
     pub fn intersect_raw(&self, ray: &Ray) -> Option<(u32, f32)> {
         let g = &self.geometry;
-        if bvh::diag_obvhs() {
-            bvh::closest(&g.bvh, &g.triangles, g.scale, ray)
-        } else {
-            bvh::closest8(&g.tree, &g.triangles, g.scale, ray).map(|(i, t, _)| (i, t))
-        }
+        bvh::closest(&g.tree, &g.triangles, g.scale, ray)
     }
 
     /// The triangles' world positions, in the scene's internal (BVH) order.
@@ -278,11 +272,7 @@ impl Scene {
     #[inline]
     pub fn occluded(&self, ray: &Ray) -> bool {
         let g = &self.geometry;
-        if bvh::diag_obvhs() {
-            bvh::any(&g.bvh, &g.triangles, g.scale, ray)
-        } else {
-            bvh::any8(&g.tree, &g.triangles, g.scale, ray)
-        }
+        bvh::any(&g.tree, &g.triangles, g.scale, ray)
     }
 
     fn hit_record(&self, id: u32, t: f32, b: bvh::Barycentric) -> Hit {
@@ -451,15 +441,5 @@ mod tests {
         fn check<T: Send + Sync>() {}
         check::<super::Scene>();
         check::<super::Hit>();
-    }
-}
-
-impl Scene {
-    /// DIAGNOSTIC (temporary).
-    pub fn diag_set(v: bool) { bvh::DIAG.store(v, std::sync::atomic::Ordering::Relaxed); }
-    /// DIAGNOSTIC (temporary).
-    pub fn count_traversal(&self, ray: &Ray) -> (u32, u32) {
-        let g = &self.geometry;
-        bvh::count(&g.bvh, &g.triangles, g.scale, ray)
     }
 }
