@@ -121,7 +121,7 @@ fn dielectrics_of_ior_1_0001_and_3_with_absorption_from_none_to_underflow() {
 
 /// Bound: inside glass cubes of ior 1.5 and 3.0, every photon whose direction meets each face
 /// beyond the critical angle (here at 54.7 degrees) reflects totally until the cap: its fate
-/// is Capped after exactly MAX_BOUNCES rays, every ray finite; a path aimed exactly at a corner ends finite, Capped or Escaped. An eye ray trapped the same way
+/// is Capped after exactly MAX_BOUNCES rays, every ray finite; a path aimed exactly at a corner ends finite, Capped, Escaped or Stored on the floor with no power gained. An eye ray trapped the same way
 /// stops at the depth limit with zero radiance (counted). A light inside the cube: the
 /// photons that escape are stored finite, those trapped are counted as capped, no energy
 /// created.
@@ -171,12 +171,21 @@ fn paths_trapped_by_total_internal_reflection_end_at_the_bounce_cap() {
             assert_eq!(s.beauty(), Vec3::ZERO);
             assert_eq!(st.counters.depth_limit_hits, 1, "ior {ior} from {origin}");
         }
-        // Aimed exactly at a corner of the cube (the three faces meet there): the photon may
-        // leave through the vertex (Escaped, its energy lost, never created), or stay trapped.
+        // Aimed exactly at a corner of the cube (the three faces meet there, hit at exactly the
+        // same distance; the lowest triangle index takes the tie): the photon may leave
+        // through the vertex, upwards (Escaped, its energy lost) or down to the floor (Stored,
+        // no more power than it set out with), or stay trapped.
         let mut rng = photon_trace::rng::PhotonRng::new(1, 0);
         let corner = Vec3::ONE.normalize();
         let fate = photon_trace::trace_photon(&scene, Vec3::Y, corner, Vec3::ONE, &mut rng);
-        assert!(matches!(fate, Fate::Capped | Fate::Escaped), "{fate:?}");
+        match fate {
+            Fate::Capped | Fate::Escaped => {}
+            Fate::Stored(c) => assert!(
+                c.power.is_finite() && c.power.max_element() <= 1.0 && c.position.y == 0.0,
+                "{fate:?}"
+            ),
+            _ => panic!("{fate:?}"),
+        }
         let w = tracer(&scene, None, settings(1, 0.1));
         assert!(radiance(&w, Vec3::Y, corner).is_finite());
         let traced = trace(&scene, 20_000, 3);
