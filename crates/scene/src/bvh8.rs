@@ -252,7 +252,9 @@ impl Stack {
     #[inline(always)]
     fn new() -> Stack {
         Stack {
-            items: [MaybeUninit::uninit(); STACK],
+            // Not `[MaybeUninit::uninit(); STACK]`: that one was compiled to a 4 KiB memset per
+            // query (5% of a photon's time on `ring`).
+            items: [const { MaybeUninit::uninit() }; STACK],
             len: 0,
         }
     }
