@@ -30,6 +30,24 @@ pub struct CausticMap<'a> {
     pub hi: Vec3,
     pub estimate: EstimateSettings,
     pub power_scale: f32,
+    /// The radius of the disc that would hold N_min photons were the map's photons spread
+    /// evenly over its bounding box's largest face: `--estimate auto`'s disc may always grow
+    /// this far (see [`CausticMap::radiance`]).
+    pub spread_radius: f32,
+}
+
+/// The radius of the disc holding `photons` of `stored` spread evenly over the largest face of
+/// the box `lo..hi` (0 for a box with no area): it shrinks as 1/sqrt(stored), as the mean
+/// spacing of the map's photons does.
+pub fn spread_radius(lo: Vec3, hi: Vec3, stored: usize, photons: usize) -> f32 {
+    let e = (hi - lo).max(Vec3::ZERO);
+    let face = (e.x as f64 * e.y as f64)
+        .max(e.y as f64 * e.z as f64)
+        .max(e.z as f64 * e.x as f64);
+    if stored == 0 || !face.is_finite() {
+        return 0.0;
+    }
+    (photons as f64 * face / (std::f64::consts::PI * stored as f64)).sqrt() as f32
 }
 
 /// The search buffers of one thread.
@@ -78,12 +96,14 @@ impl<'a> CausticMap<'a> {
         estimate.nearest = estimate.nearest.min(cap);
         estimate.min_photons = estimate.min_photons.min(cap);
         let grow = Vec3::splat(estimate.max_radius);
+        let spread_radius = spread_radius(lo, hi, map.len(), estimate.min_photons);
         Some(CausticMap {
             map,
             lo: lo - grow,
             hi: hi + grow,
             estimate,
             power_scale: map.power_scale(),
+            spread_radius,
         })
     }
 
@@ -133,9 +153,15 @@ impl<'a> CausticMap<'a> {
                     inside
                 } else {
                     // Too few photons for the footprint alone: the disc holding N_min, if it
-                    // is the larger kernel, but never wider than max_blur footprints.
-                    let cap =
-                        (s.max_blur * (fp.area / std::f32::consts::PI).sqrt()).min(s.max_radius);
+                    // is the larger kernel, no wider than max_blur footprints or the disc of
+                    // N_min at the map's mean density, whichever is larger. The first bound
+                    // keeps a dense map's discs from reaching across walls into light (the
+                    // ring's floor outside its wall); the second lets a sparse map's discs be
+                    // as large as they must to hold N_min photons (capped at a few footprints,
+                    // a smooth caustic of 1e4 photons had 30 times the paper's error).
+                    let cap = (s.max_blur * (fp.area / std::f32::consts::PI).sqrt())
+                        .max(self.spread_radius)
+                        .min(s.max_radius);
                     let disc = self.unbiased_disc(x, n, cap, brdf, st);
                     if disc.radius * disc.radius * std::f32::consts::PI > fp.area {
                         counters.disc_estimates += 1;
@@ -281,5 +307,26 @@ impl<'a> CausticMap<'a> {
             self.power_scale,
             |wp| brdf.eval(wp),
         )
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn spread_radius_holds_the_photons_at_the_mean_density() {
+        // 1e4 photons over a 2 m x 1 m floor (a thin box): 32 of them fill pi r^2 = 32 * 2e-4.
+        let (lo, hi) = (Vec3::new(0.0, 0.0, 0.0), Vec3::new(2.0, 1e-3, 1.0));
+        let r = spread_radius(lo, hi, 10_000, 32);
+        assert!((std::f32::consts::PI * r * r - 32.0 * 2.0 / 10_000.0).abs() < 1e-7);
+        // It scales with the scene and falls as 1/sqrt(photons stored).
+        let r2 = spread_radius(lo * 1e3, hi * 1e3, 10_000, 32);
+        assert!((r2 / r - 1e3).abs() < 1e-2);
+        let r4 = spread_radius(lo, hi, 40_000, 32);
+        assert!((r / r4 - 2.0).abs() < 1e-5);
+        // No area, no photons: no spread.
+        assert_eq!(spread_radius(Vec3::ZERO, Vec3::ZERO, 100, 32), 0.0);
+        assert_eq!(spread_radius(lo, hi, 0, 32), 0.0);
     }
 }

@@ -53,9 +53,10 @@ pub enum Kernel {
     /// box-filtered radiance. Where the footprint is unusable (degenerate, or wider than R),
     /// the paper's disc.
     Footprint,
-    /// The larger of the footprint and the disc holding `min_photons` photons, that disc
-    /// never wider than `max_blur` footprints: the footprint wherever it holds enough photons,
-    /// so it converges to the footprint estimate as photons accumulate (the default).
+    /// The larger of the footprint and the disc holding `min_photons` photons, that disc no
+    /// wider than `max_blur` footprints or the disc holding `min_photons` at the map's mean
+    /// density (whichever is larger): the footprint wherever it holds enough photons, so it
+    /// converges to the footprint estimate as photons accumulate (the default).
     Auto,
 }
 
@@ -73,8 +74,9 @@ pub struct EstimateSettings {
     /// N_min photons is used if it is larger.
     pub min_photons: usize,
     /// The `Auto` kernel's disc is at most this many footprint radii (the radius of the disc
-    /// of the footprint's area) wide: the blur is bounded in pixels, and light does not reach
-    /// across walls thicker than that.
+    /// of the footprint's area) wide, unless the map is so sparse that the disc of
+    /// `min_photons` at its mean density is wider: in a dense map the blur is bounded in pixels
+    /// and light does not reach across walls thicker than that.
     pub max_blur: f32,
 }
 

@@ -89,6 +89,12 @@ pub const SETTINGS: &[(&str, &str, &str, bool)] = &[
         false,
     ),
     (
+        "auto-100",
+        "--sequence r2",
+        "--estimate auto --min-photons 100",
+        false,
+    ),
+    (
         "auto-32-blur2",
         "--sequence r2",
         "--estimate auto --min-photons 32 --max-blur 2",

@@ -108,8 +108,9 @@ struct Cli {
     #[arg(long, default_value_t = 32)]
     min_photons: usize,
 
-    /// --estimate auto's disc is at most this many footprint radii wide (so it never blurs
-    /// more than a few pixels, nor reaches across walls).
+    /// --estimate auto's disc is at most this many footprint radii wide (so in a dense map it
+    /// never blurs more than a few pixels, nor reaches across walls), unless the map is so
+    /// sparse that the disc of --min-photons at its mean density is wider.
     #[arg(long, default_value_t = 4.0)]
     max_blur: f32,
 
