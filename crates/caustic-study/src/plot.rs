@@ -126,21 +126,25 @@ pub fn plot(points: &[Point], path: &Path) -> Result<()> {
     }
     let cols = panels.len().min(3);
     let rows = panels.len().div_ceil(cols);
-    let (pw, ph) = (560u32, 440u32);
+    // A panel: the chart, and its legend to the right of it (16 settings would cover the
+    // curves inside).
+    let (pw, ph, legend_w) = (720u32, 460u32, 170u32);
     let (w, h) = (pw * cols as u32, ph * rows as u32);
     let mut buf = vec![255u8; (w * h * 3) as usize];
     {
         let root = BitMapBackend::with_buffer(&mut buf, (w, h)).into_drawing_area();
         root.fill(&WHITE).map_err(|e| anyhow!("{e}"))?;
         let areas = root.split_evenly((rows, cols));
-        for (area, (name, pts)) in areas.iter().zip(&panels) {
+        for (panel, (name, pts)) in areas.iter().zip(&panels) {
+            let (area, legend_area) = panel.split_horizontally(pw - legend_w);
+            let mut legend: Vec<(String, RGBAColor)> = Vec::new();
             let (x0, x1) = range(pts.iter().map(|p| p.seconds));
             let (y0, y1) = range(
                 pts.iter()
                     .map(|p| p.rel_rmse)
                     .chain(pts.iter().map(|p| p.reference_rel_rmse)),
             );
-            let mut chart = ChartBuilder::on(area)
+            let mut chart = ChartBuilder::on(&area)
                 .caption(name, ("sans-serif", 18))
                 .margin(12)
                 .x_label_area_size(38)
@@ -169,11 +173,11 @@ pub fn plot(points: &[Point], path: &Path) -> Result<()> {
                         [lg((x0, own)), lg((x1, own))],
                         RGBColor(150, 150, 150).stroke_width(2),
                     ))
-                    .map_err(|e| anyhow!("{e}"))?
-                    .label(format!("reference's own error {own:.3}"))
-                    .legend(|(x, y)| {
-                        PathElement::new([(x, y), (x + 16, y)], RGBColor(150, 150, 150))
-                    });
+                    .map_err(|e| anyhow!("{e}"))?;
+                legend.push((
+                    format!("reference's own {own:.3}"),
+                    RGBColor(150, 150, 150).to_rgba(),
+                ));
             }
             let mut by_setting: BTreeMap<&str, Vec<&Point>> = BTreeMap::new();
             for p in pts {
@@ -187,11 +191,8 @@ pub fn plot(points: &[Point], path: &Path) -> Result<()> {
                         sp.iter().map(|p| lg((p.seconds, p.rel_rmse))),
                         colour.stroke_width(2),
                     ))
-                    .map_err(|e| anyhow!("{e}"))?
-                    .label(setting)
-                    .legend(move |(x, y)| {
-                        PathElement::new([(x, y), (x + 16, y)], colour.stroke_width(2))
-                    });
+                    .map_err(|e| anyhow!("{e}"))?;
+                legend.push((setting.to_string(), colour));
                 chart
                     .draw_series(
                         sp.iter()
@@ -208,9 +209,8 @@ pub fn plot(points: &[Point], path: &Path) -> Result<()> {
                     4,
                     BLACK.stroke_width(1),
                 ))
-                .map_err(|e| anyhow!("{e}"))?
-                .label("Pareto front")
-                .legend(|(x, y)| PathElement::new([(x, y), (x + 16, y)], BLACK));
+                .map_err(|e| anyhow!("{e}"))?;
+            legend.push(("Pareto front".into(), BLACK.to_rgba()));
             chart
                 .draw_series(
                     front
@@ -218,15 +218,19 @@ pub fn plot(points: &[Point], path: &Path) -> Result<()> {
                         .map(|&p| Circle::new(lg(p), 6, BLACK.stroke_width(2))),
                 )
                 .map_err(|e| anyhow!("{e}"))?;
-            chart
-                .configure_series_labels()
-                // Errors fall with time: the lower left is where the curves are not.
-                .position(SeriesLabelPosition::LowerLeft)
-                .label_font(("sans-serif", 11))
-                .background_style(WHITE.mix(0.85))
-                .border_style(BLACK)
-                .draw()
-                .map_err(|e| anyhow!("{e}"))?;
+            for (i, (label, colour)) in legend.iter().enumerate() {
+                let y = 40 + 17 * i as i32;
+                legend_area
+                    .draw(&PathElement::new([(4, y), (24, y)], colour.stroke_width(3)))
+                    .map_err(|e| anyhow!("{e}"))?;
+                legend_area
+                    .draw(&Text::new(
+                        label.as_str(),
+                        (30, y - 6),
+                        ("sans-serif", 12).into_font(),
+                    ))
+                    .map_err(|e| anyhow!("{e}"))?;
+            }
         }
         root.present().map_err(|e| anyhow!("{e}"))?;
     }
@@ -284,7 +288,7 @@ mod tests {
         }
         plot(&pts, &path).unwrap();
         let img = image::open(&path).unwrap().to_rgb8();
-        assert_eq!(img.dimensions(), (3 * 560, 440));
+        assert_eq!(img.dimensions(), (3 * 720, 460));
         // Dark pixels (text, axes) and coloured ones (curves) are there.
         let dark = img.pixels().filter(|p| p.0.iter().all(|&c| c < 60)).count();
         let coloured = img

@@ -272,7 +272,7 @@ pub fn sweep(stages: &Stages, cfg: &SweepConfig, log: &mut dyn FnMut(&str)) -> R
                 None => groups.push((&setting.trace, vec![setting])),
             }
         }
-        for &photons in counts {
+        for &photons in counts.iter().filter(|&&p| p <= max_photons(scene)) {
             for (trace_flags, group) in &groups {
                 let stream = w.join("s.pms");
                 let map = w.join("m.pm");
