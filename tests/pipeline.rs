@@ -343,4 +343,39 @@ fn progressive_shards_render_the_merged_maps_image() {
         sum / n
     );
     assert_eq!(a.direct, b.direct);
+
+    // The auto kernel's disc holds N_min of all the photons so far (32, then 32/2, 32/3 of
+    // three equal maps); the paper's disc shrinks as Knaus and Zwicker's (100, 100 x 2^(-1/3),
+    // 100 x 3^(-1/3)).
+    let stats = dir.path().join("auto.json");
+    let o = render(
+        &scene,
+        &maps[0],
+        &dir.path().join("auto.exr"),
+        &[
+            "--estimate",
+            "auto",
+            "--min-photons",
+            "32",
+            "--nearest",
+            "100",
+            "--maps",
+            list.to_str().unwrap(),
+            "--stats",
+            stats.to_str().unwrap(),
+        ],
+    );
+    assert!(o.status.success(), "{}", stderr(&o));
+    let json: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&stats).unwrap()).unwrap();
+    let per_map = |key: &str| -> Vec<u64> {
+        json["maps"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|m| m[key].as_u64().unwrap())
+            .collect()
+    };
+    assert_eq!(per_map("min_photons"), [32, 16, 11], "{json}");
+    assert_eq!(per_map("nearest"), [100, 79, 69], "{json}");
 }

@@ -9,8 +9,13 @@
 //! kernels shrink from map to map as in probabilistic progressive photon mapping (Knaus and
 //! Zwicker 2011): the disc of map i holds N_i = N (n_i / n_1) (E_i / n_1)^(alpha - 1) photons,
 //! n_i its emitted count and E_i the count emitted by maps 1..=i, so its area shrinks like
-//! E_i^(alpha - 1) and the bias vanishes as maps accumulate; the auto kernel's disc never
-//! shrinks below the footprint, which it then gives way to.
+//! E_i^(alpha - 1) and the bias vanishes as maps accumulate. The auto kernel's disc is only
+//! its fallback where the footprint holds too few photons, so it follows the single map of all
+//! the photons so far instead: map i asks for N_min n_i / E_i photons (at least 2), the disc
+//! that holds N_min of all of them, and the footprint wherever it holds as many; with
+//! Knaus and Zwicker's slower shrinking, per-map discs of sparse maps kept a blur that all the
+//! later maps could not take out (ring, 128 maps of 2.5e5 photons: 0.33 against the merged
+//! map's 0.053).
 
 use glam::Vec3;
 
@@ -28,6 +33,18 @@ pub fn disc_photons(base: usize, first: u64, emitted: u64, so_far: u64) -> usize
     let share = emitted as f64 / first as f64;
     let shrink = (so_far as f64 / first as f64).powf(ALPHA - 1.0);
     ((base as f64 * share * shrink).round() as usize).max(1)
+}
+
+/// Photons the auto kernel's disc holds in a map of `emitted` photons, for `base` (N_min) in
+/// a single map, when `so_far` photons (this map's included) have been emitted: the share of
+/// N_min this map's photons hold of all of them, at least 2 (the disc leaves its farthest
+/// photon out, so 1 would always estimate 0).
+pub fn auto_disc_photons(base: usize, emitted: u64, so_far: u64) -> usize {
+    if emitted == 0 || so_far == 0 {
+        return base.max(2);
+    }
+    let share = emitted as f64 / so_far.max(emitted) as f64;
+    ((base as f64 * share).round() as usize).max(2)
 }
 
 /// The caustic of one view, accumulated over maps.
@@ -172,5 +189,18 @@ mod tests {
         );
         assert_eq!(disc_photons(1, 10, 10, 1_000_000), 1);
         assert_eq!(disc_photons(32, 0, 0, 0), 32);
+    }
+
+    #[test]
+    fn the_auto_disc_holds_n_min_of_all_photons_so_far() {
+        assert_eq!(auto_disc_photons(32, 1000, 1000), 32);
+        // The fourth of four equal maps: a quarter of N_min.
+        assert_eq!(auto_disc_photons(32, 1000, 4000), 8);
+        // A map of half the photons so far: half of N_min.
+        assert_eq!(auto_disc_photons(32, 2000, 4000), 16);
+        // Never fewer than 2; nothing emitted: N_min itself.
+        assert_eq!(auto_disc_photons(32, 1000, 128_000), 2);
+        assert_eq!(auto_disc_photons(32, 0, 0), 32);
+        assert_eq!(auto_disc_photons(1, 0, 0), 2);
     }
 }

@@ -167,6 +167,10 @@ pub struct MapStats {
     pub photons_emitted: u64,
     pub photons_stored: u64,
     pub seconds_load: f64,
+    /// The photons this map's disc asked for: the paper's N, and the auto kernel's N_min
+    /// (both shrink from map to map: progressive.rs).
+    pub nearest: usize,
+    pub min_photons: usize,
     /// After this map, over the views (the worst).
     pub predicted_rel_error: Option<f64>,
 }

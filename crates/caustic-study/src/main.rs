@@ -6,18 +6,25 @@ use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 use anyhow::{Context, Result, bail};
-use caustic_study::progressive::{self, ProgressiveConfig};
+use caustic_study::progressive::{self, PassesAs, ProgressiveConfig};
 use caustic_study::references::{self, ReferenceConfig};
 use caustic_study::stages::{Stages, parse_count};
 use caustic_study::sweep::{self, find_reference};
 use caustic_study::{paper_table, plot, settings};
-use clap::{Parser, Subcommand};
+use clap::{Parser, Subcommand, ValueEnum};
 
 #[derive(Parser)]
 #[command(version, about)]
 struct Cli {
     #[command(subcommand)]
     cmd: Cmd,
+}
+
+/// `--passes-as`: the library's [`PassesAs`] (clap stays in the binary).
+#[derive(Clone, Copy, Debug, ValueEnum)]
+enum PassesArg {
+    Seeds,
+    Shards,
 }
 
 #[derive(Subcommand)]
@@ -81,9 +88,10 @@ enum Cmd {
         /// Scene names (in scenes/).
         scenes: Vec<String>,
     },
-    /// Error against time of progressive maps: a run traced as PASSES shards, each balanced
-    /// into its own map, the image after 1, 2, 4, ... maps compared with the reference;
-    /// writes OUTDIR/progressive.csv and prints the log-log slope of error against time.
+    /// Error against time of progressive maps: PASSES maps (runs of seeds 1, 2, ..., or the
+    /// shards of one run), each balanced on its own, the image after 1, 2, 4, ... maps
+    /// compared with the reference; writes OUTDIR/progressive.csv and prints the log-log slope
+    /// of error against time.
     Progressive {
         #[arg(default_value = "out/progressive")]
         outdir: PathBuf,
@@ -96,6 +104,10 @@ enum Cmd {
         /// A setting of the study's table (its trace and render flags).
         #[arg(long, default_value = "auto-32")]
         setting: String,
+        /// How the passes are traced: runs of their own seeds (each an evenly spread
+        /// low-discrepancy set), or the shards of one run (together exactly its photons).
+        #[arg(long, value_enum, default_value_t = PassesArg::Seeds)]
+        passes_as: PassesArg,
         #[arg(long, default_value = "references")]
         references: PathBuf,
         #[arg(long, default_value = "640x480")]
@@ -307,6 +319,7 @@ fn real_main() -> Result<()> {
             passes,
             pass_photons,
             setting,
+            passes_as,
             references,
             resolution,
             threads,
@@ -322,6 +335,10 @@ fn real_main() -> Result<()> {
                 passes,
                 photons_per_pass: pass_photons,
                 setting,
+                passes_as: match passes_as {
+                    PassesArg::Seeds => PassesAs::Seeds,
+                    PassesArg::Shards => PassesAs::Shards,
+                },
                 resolution,
                 reference_dirs: vec![references],
             };

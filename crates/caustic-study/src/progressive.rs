@@ -1,7 +1,12 @@
-//! Error against time of progressive maps: one run traced as `passes` shards, each balanced
-//! into its own map, and the image after the first 1, 2, 4, ... maps compared with the scene's
-//! reference. The time of the image after k maps is what a user waits for it: the k shards'
-//! trace and balance seconds and the render of k maps in turn (scene and maps loaded, every map
+//! Error against time of progressive maps: `passes` maps, each traced and balanced on its
+//! own, and the image after the first 1, 2, 4, ... maps compared with the scene's reference.
+//! The passes are runs of their own seeds (the default), or the shards of one run. Seeds are
+//! better with the low-discrepancy emission: each pass is then a whole R2 set, evenly spread,
+//! where the first k of n interleaved shards of one run are the photons of k residues modulo n,
+//! a Kronecker sequence of step n times R2's, which for many n is no more even than random
+//! points (ring, 128 shards of 2.5e5 photons, footprint kernel: 2.45 after one map against the
+//! single run's 0.79 at 3e5). The time of the image after k maps is what a user waits for it:
+//! the k passes' trace and balance seconds and the render of k maps in turn (scene and maps loaded, every map
 //! rendered), all from the stages' `--stats`. The log-log slope of error against that time is
 //! the figure of merit: -1/2 is a consistent estimate's, 0 a kernel's blur that no photon
 //! removes.
@@ -25,8 +30,18 @@ pub struct ProgressiveConfig {
     pub passes: usize,
     pub photons_per_pass: u64,
     pub setting: Setting,
+    pub passes_as: PassesAs,
     pub resolution: String,
     pub reference_dirs: Vec<PathBuf>,
+}
+
+/// How the passes are traced.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum PassesAs {
+    /// Pass i is a run of its own of the photons a pass, seed 1 + i.
+    Seeds,
+    /// Pass i is shard i/passes of one run of passes x the photons a pass (seed 1).
+    Shards,
 }
 
 /// The image after `maps` maps.
@@ -131,7 +146,7 @@ pub fn progressive(
         .checked_mul(cfg.passes as u64)
         .context("too many photons")?;
 
-    // The passes: shards of one run of `total` photons.
+    // The passes: runs of their own seeds, or the shards of one run of `total` photons.
     let mut maps = Vec::new();
     let mut trace_s = Vec::new();
     let mut balance_s = Vec::new();
@@ -140,8 +155,21 @@ pub fn progressive(
         let stream = w.join("s.pms");
         let map = w.join(format!("m{i}.pm"));
         let mut flags = cfg.setting.trace.clone();
-        flags.extend(["--shard".into(), format!("{i}/{}", cfg.passes)]);
-        let t = stages.trace(&cfg.scene, total, 1, &flags, &stream, &w.join("t.json"))?;
+        let (photons, seed) = match cfg.passes_as {
+            PassesAs::Seeds => (cfg.photons_per_pass, 1 + i as u64),
+            PassesAs::Shards => {
+                flags.extend(["--shard".into(), format!("{i}/{}", cfg.passes)]);
+                (total, 1)
+            }
+        };
+        let t = stages.trace(
+            &cfg.scene,
+            photons,
+            seed,
+            &flags,
+            &stream,
+            &w.join("t.json"),
+        )?;
         let b = stages.balance(
             std::slice::from_ref(&stream),
             &map,

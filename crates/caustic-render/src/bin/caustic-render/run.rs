@@ -9,7 +9,7 @@ use anyhow::{Context, Result, bail};
 use caustic_render::estimate::{EstimateSettings, Filter, Kernel};
 use caustic_render::film::Layers;
 use caustic_render::output::{auto_exposure, write_exr, write_png};
-use caustic_render::progressive::{Accumulation, disc_photons};
+use caustic_render::progressive::{Accumulation, auto_disc_photons, disc_photons};
 use caustic_render::stats::{Counters, MapStats, RenderStats, ViewStats};
 use caustic_render::view::{Adaptive, Progress, ViewSettings, render_view};
 use caustic_render::whitted::{CausticMap, Terms, TraceSettings, Whitted};
@@ -377,7 +377,8 @@ pub fn run(opts: &Options, mut log: impl FnMut(&str)) -> Result<RenderStats> {
             stats.seconds_load_map = seconds_load_map;
         }
         let so_far = stats.photons_emitted + header.photons_emitted;
-        // Disc kernels shrink from map to map (the first map's disc is the one asked for).
+        // Disc kernels shrink from map to map (the first map's disc is the one asked for);
+        // the auto kernel's disc is that of all the photons so far (progressive.rs).
         let pass_estimate = EstimateSettings {
             nearest: disc_photons(
                 estimate.nearest,
@@ -385,12 +386,11 @@ pub fn run(opts: &Options, mut log: impl FnMut(&str)) -> Result<RenderStats> {
                 header.photons_emitted,
                 so_far,
             ),
-            min_photons: disc_photons(
-                estimate.min_photons,
-                first_emitted,
-                header.photons_emitted,
-                so_far,
-            ),
+            min_photons: if index == 0 {
+                estimate.min_photons
+            } else {
+                auto_disc_photons(estimate.min_photons, header.photons_emitted, so_far)
+            },
             ..estimate
         };
         log(&format!(
@@ -481,6 +481,8 @@ pub fn run(opts: &Options, mut log: impl FnMut(&str)) -> Result<RenderStats> {
             photons_emitted: header.photons_emitted,
             photons_stored: map.len() as u64,
             seconds_load: seconds_load_map,
+            nearest: pass_estimate.nearest,
+            min_photons: pass_estimate.min_photons,
             predicted_rel_error: errors.iter().flatten().copied().reduce(f64::max),
         });
         if !single {
