@@ -60,7 +60,7 @@ fn main() -> Result<()> {
             let mut rng = caustic_render::sampling::Rng::new(seed, 0x6d69_7272_6f72);
             let photons = MirrorSetup::from_scene(&s, &scene)?.photons(emitted, || rng.next_f32());
             let info = StreamInfo {
-                scene_hash: photon_map::scene_hash(&scene)?,
+                scene_hash: scene::scene_hash(&scene)?,
                 seed,
                 shard: (0, 1),
                 tool: "mirror_error (analytic)".into(),

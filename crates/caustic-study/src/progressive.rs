@@ -152,7 +152,6 @@ pub fn progressive(
     let mut balance_s = Vec::new();
     let mut emitted = Vec::new();
     for i in 0..cfg.passes {
-        let stream = w.join("s.pms");
         let map = w.join(format!("m{i}.pm"));
         let mut flags = cfg.setting.trace.clone();
         let (photons, seed) = match cfg.passes_as {
@@ -162,21 +161,7 @@ pub fn progressive(
                 (total, 1)
             }
         };
-        let t = stages.trace(
-            &cfg.scene,
-            photons,
-            seed,
-            &flags,
-            &stream,
-            &w.join("t.json"),
-        )?;
-        let b = stages.balance(
-            std::slice::from_ref(&stream),
-            &map,
-            false,
-            &w.join("b.json"),
-        )?;
-        std::fs::remove_file(&stream).ok();
+        let (t, b) = stages.trace_to_map(&cfg.scene, photons, seed, &flags, w, &map)?;
         trace_s.push(t.seconds);
         balance_s.push(b.seconds);
         emitted.push(t.photons_emitted);

@@ -129,10 +129,8 @@ fn base_candidate(path: &Path) -> Option<PathBuf> {
 fn same_photons(stages: &Stages, a: &Path, b: &Path, work: &Path) -> Result<bool> {
     let mut maps = Vec::new();
     for (i, s) in [a, b].iter().enumerate() {
-        let stream = work.join(format!("same-{i}.pms"));
         let map = work.join(format!("same-{i}.pm"));
-        stages.trace(s, 20_000, 7, &[], &stream, &work.join("same-t.json"))?;
-        stages.balance(&[stream], &map, false, &work.join("same-b.json"))?;
+        stages.trace_to_map(s, 20_000, 7, &[], work, &map)?;
         maps.push(photon_map::PhotonMap::open(&map).map_err(|e| anyhow::anyhow!("{e}"))?);
     }
     Ok(!maps[0].is_empty() && maps[0].photons() == maps[1].photons())
@@ -209,16 +207,8 @@ pub fn make(
             for (si, seed) in SEEDS.iter().enumerate() {
                 let n = left[si].min(cfg.map_photons);
                 left[si] -= n;
-                let stream = w.join("ref.pms");
                 let map = w.join("ref.pm");
-                let t = stages.trace(base, n, seed + k as u64, &[], &stream, &w.join("t.json"))?;
-                let b = stages.balance(
-                    std::slice::from_ref(&stream),
-                    &map,
-                    false,
-                    &w.join("b.json"),
-                )?;
-                std::fs::remove_file(&stream).ok();
+                let (t, b) = stages.trace_to_map(base, n, seed + k as u64, &[], w, &map)?;
                 for (mi, m) in members.iter().enumerate() {
                     let name = scene_name(m);
                     let prefix = format!("{name}-{si}-{k}");

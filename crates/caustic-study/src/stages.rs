@@ -181,6 +181,29 @@ impl Stages {
         })
     }
 
+    /// Traces `photons` of `scene` and balances them into `map` (the default layout), in the
+    /// work directory `work` (the stream and the two stats files; the stream is removed).
+    pub fn trace_to_map(
+        &self,
+        scene: &Path,
+        photons: u64,
+        seed: u64,
+        flags: &[String],
+        work: &Path,
+        map: &Path,
+    ) -> Result<(Trace, Balance)> {
+        let stream = work.join("trace.pms");
+        let t = self.trace(scene, photons, seed, flags, &stream, &work.join("t.json"))?;
+        let b = self.balance(
+            std::slice::from_ref(&stream),
+            map,
+            false,
+            &work.join("b.json"),
+        )?;
+        std::fs::remove_file(&stream).ok();
+        Ok((t, b))
+    }
+
     /// Renders `scene` with `map`; `args` are passed to caustic-render as they are (the
     /// estimator setting, `--camera`, `--resolution`, ...).
     pub fn render(

@@ -274,16 +274,8 @@ pub fn sweep(stages: &Stages, cfg: &SweepConfig, log: &mut dyn FnMut(&str)) -> R
         }
         for &photons in counts.iter().filter(|&&p| p <= max_photons(scene)) {
             for (trace_flags, group) in &groups {
-                let stream = w.join("s.pms");
                 let map = w.join("m.pm");
-                let t = stages.trace(path, photons, 1, trace_flags, &stream, &w.join("t.json"))?;
-                let b = stages.balance(
-                    std::slice::from_ref(&stream),
-                    &map,
-                    false,
-                    &w.join("b.json"),
-                )?;
-                std::fs::remove_file(&stream).ok();
+                let (t, b) = stages.trace_to_map(path, photons, 1, trace_flags, w, &map)?;
                 for setting in group {
                     let mut args = setting.flags.clone();
                     args.extend([

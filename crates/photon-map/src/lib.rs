@@ -35,7 +35,6 @@ mod direction;
 mod error;
 mod format;
 mod huge_pages;
-mod identity;
 mod map;
 mod merge;
 mod nearest;
@@ -53,7 +52,6 @@ pub use format::{
     StreamReader, StreamWriter, Trailer, TreeLayout, read_stream, write_map,
 };
 pub use huge_pages::advise_huge_pages;
-pub use identity::{scene_hash, scene_hash_of};
 pub use map::PhotonMap;
 pub use merge::merge_headers;
 pub use nearest::{NearestPhotons, brute_force, dist2};

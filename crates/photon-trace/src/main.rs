@@ -79,7 +79,7 @@ fn real_main() -> Result<()> {
     for w in scene.warnings() {
         warn(TOOL, w);
     }
-    let hash = photon_map::scene_hash_of(&args.scene, &source.bytes)
+    let hash = scene::scene_hash_of(&args.scene, &source.bytes)
         .with_context(|| format!("reading {}", args.scene.display()))?;
     drop(source);
     let opts = Options {

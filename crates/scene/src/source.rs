@@ -168,7 +168,7 @@ pub(crate) fn check_external(base: &Path, uri: &str, what: &str) -> Result<(), S
     } else if uri.contains(':') {
         return Err(format!("{what}: unsupported URI scheme in {uri:?}"));
     } else {
-        base.join(percent_decode(uri).ok_or_else(|| {
+        base.join(String::from_utf8(percent_decode(uri)).map_err(|_| {
             format!("{what}: {uri:?} is not a valid percent-encoded UTF-8 file name")
         })?)
     };
@@ -192,8 +192,9 @@ pub(crate) fn check_external(base: &Path, uri: &str, what: &str) -> Result<(), S
     Ok(())
 }
 
-/// RFC 3986 percent-decoding into UTF-8, as the glTF reader does it (None where it would fail).
-fn percent_decode(s: &str) -> Option<String> {
+/// RFC 3986 percent-decoding (glTF URIs name files with spaces as `%20`), as the glTF reader
+/// does it; a `%` not followed by two hex digits is kept as it is.
+pub(crate) fn percent_decode(s: &str) -> Vec<u8> {
     let b = s.as_bytes();
     let mut out = Vec::with_capacity(b.len());
     let mut i = 0;
@@ -211,7 +212,7 @@ fn percent_decode(s: &str) -> Option<String> {
         out.push(b[i]);
         i += 1;
     }
-    String::from_utf8(out).ok()
+    out
 }
 
 #[cfg(test)]

@@ -133,7 +133,7 @@ pub fn mirror_map(
     let photons = MirrorSetup::canonical().photons(emitted, || rng.next_f32());
     let stream = dir.join(format!("{name}.stream"));
     let info = photon_map::StreamInfo {
-        scene_hash: photon_map::scene_hash(hash_of).expect("scene hash"),
+        scene_hash: scene::scene_hash(hash_of).expect("scene hash"),
         seed: 5,
         shard: (0, 1),
         tool: "test".into(),

@@ -304,7 +304,7 @@ pub fn run(opts: &Options, mut log: impl FnMut(&str)) -> Result<RenderStats> {
     for w in scene.warnings() {
         log(&format!("warning: {}: {w}", opts.scene.display()));
     }
-    let scene_hash = photon_map::scene_hash_of(&opts.scene, &source.bytes).with_context(|| {
+    let scene_hash = scene::scene_hash_of(&opts.scene, &source.bytes).with_context(|| {
         format!(
             "{}: cannot read the scene to identify it",
             opts.scene.display()

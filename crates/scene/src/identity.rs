@@ -5,6 +5,8 @@
 use std::io::{self, Read};
 use std::path::Path;
 
+use crate::source::percent_decode;
+
 /// FNV-1a, 64 bit: tiny, stable across Rust versions and platforms (unlike `DefaultHasher`).
 struct Fnv(u64);
 
@@ -82,33 +84,11 @@ pub fn scene_hash_of(path: &Path, bytes: &[u8]) -> io::Result<u64> {
             if uri.starts_with("data:") {
                 continue;
             }
-            let decoded = percent_decode(uri);
+            let decoded = String::from_utf8_lossy(&percent_decode(uri)).into_owned();
             hash_file(&mut h, &dir.join(decoded))?;
         }
     }
     Ok(h.0)
-}
-
-/// glTF URIs are percent-encoded (RFC 3986); file names with spaces appear as `%20`.
-fn percent_decode(s: &str) -> String {
-    let b = s.as_bytes();
-    let mut out = Vec::with_capacity(b.len());
-    let mut i = 0;
-    while i < b.len() {
-        if b[i] == b'%'
-            && i + 2 < b.len()
-            && let Some(v) = std::str::from_utf8(&b[i + 1..i + 3])
-                .ok()
-                .and_then(|h| u8::from_str_radix(h, 16).ok())
-        {
-            out.push(v);
-            i += 3;
-            continue;
-        }
-        out.push(b[i]);
-        i += 1;
-    }
-    String::from_utf8_lossy(&out).into_owned()
 }
 
 #[cfg(test)]
@@ -158,8 +138,8 @@ mod tests {
         assert_eq!(scene_hash(&p).unwrap(), scene_hash(&q).unwrap());
         std::fs::write(&q, b"abd").unwrap();
         assert_ne!(scene_hash(&p).unwrap(), scene_hash(&q).unwrap());
-        assert_eq!(percent_decode("a%2"), "a%2");
-        assert_eq!(percent_decode("a%41b"), "aAb");
-        assert_eq!(percent_decode("%\u{e9}x"), "%\u{e9}x");
+        assert_eq!(percent_decode("a%2"), b"a%2");
+        assert_eq!(percent_decode("a%41b"), b"aAb");
+        assert_eq!(percent_decode("%\u{e9}x"), "%\u{e9}x".as_bytes());
     }
 }
