@@ -174,10 +174,10 @@ impl Whitted<'_> {
         };
         let along = |b: &Branch| at_hit.and_then(|d| b.differential(ray.direction, &d, &hit, dn));
         match scattering {
-            Scattering::Pass { media } => {
+            Scattering::Pass { crossing } => {
                 // Inside a medium of higher priority: straight on, no bounce.
                 let straight = Path {
-                    media,
+                    media: path.media.crossed(&crossing),
                     depth: path.depth + 1,
                     diff: at_hit,
                     ..path
@@ -187,7 +187,10 @@ impl Whitted<'_> {
             Scattering::Mirror(b) => follow(b.direction, path.bounce(&b, path.media, along(&b))),
             Scattering::Dielectric(boundary) => {
                 if let Some(t) = &boundary.refracted {
-                    follow(t.direction, path.bounce(t, boundary.through, along(t)));
+                    follow(
+                        t.direction,
+                        path.bounce(t, boundary.media(t, &path.media), along(t)),
+                    );
                 }
                 let r = &boundary.reflected;
                 follow(r.direction, path.bounce(r, path.media, along(r)));

@@ -140,6 +140,11 @@ impl Emitter {
         }
     }
 
+    /// The index in [`Emitter::lights`] of the light that emits photon `k`.
+    pub fn plan_of(&self, k: u64) -> Option<usize> {
+        self.lights.iter().position(|p| p.range.contains(&k))
+    }
+
     /// Photon `k` of the run of `seed` (None when its light has nothing to aim at). With the
     /// random sequence, consumes the first draws of `rng` (photon `k`'s generator).
     pub fn emit(
@@ -149,7 +154,7 @@ impl Emitter {
         k: u64,
         rng: &mut PhotonRng,
     ) -> Option<EmittedPhoton> {
-        let plan = self.lights.iter().find(|p| p.range.contains(&k))?;
+        let plan = &self.lights[self.plan_of(k)?];
         let (direction, inv_pdf) = match self.sequence {
             Sequence::Random => plan.aim.sample(rng)?,
             Sequence::R2 => {

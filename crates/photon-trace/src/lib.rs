@@ -10,7 +10,8 @@
 //!   numbers that place each photon's direction (a low-discrepancy sequence or random);
 //!   [`emitter`]: photons split between lights by power, and the power normalisation (a stored
 //!   photon carries the power it would have if the run had emitted one photon in total).
-//! - [`trace`]: one photon's path; [`mod@run`]: batches in parallel, streamed out in order.
+//! - [`trace`]: one photon's path; [`mod@run`]: batches in parallel, streamed out in order;
+//!   [`coherent`]: the order a batch is traced in (neighbouring directions together).
 //! - [`rng`]: counter-based random numbers; [`shard`]: `--shard i/n`, interleaved parts of the
 //!   sequence.
 //!
@@ -33,6 +34,7 @@
 //! ```
 
 pub mod aim;
+pub mod coherent;
 pub mod cone;
 pub mod cone_grid;
 pub mod emitter;

@@ -9,7 +9,8 @@ use photon_map::{MapError, Photon, StreamInfo, StreamWriter};
 use rayon::prelude::*;
 use scene::Scene;
 
-use crate::emitter::{Aiming, Emitter};
+use crate::coherent;
+use crate::emitter::{Aiming, EmittedPhoton, Emitter};
 use crate::rng::PhotonRng;
 use crate::sequence::Sequence;
 use crate::shard::Shard;
@@ -18,6 +19,8 @@ use crate::trace::{Caustic, Fate, trace_photon};
 
 /// Photons per batch: traced in parallel, then written before the next batch starts.
 pub const BATCH: u64 = 1 << 16;
+// The coherent order's keys hold a photon's place in its block in 16 bits.
+const _: () = assert!(BATCH <= 1 << 16);
 /// Photons per parallel task within a batch.
 const TASK: u64 = 1 << 10;
 
@@ -36,7 +39,8 @@ pub struct Options {
 }
 
 /// Traces the shard's photons `local` (its j-th photon is the run's `shard.global(j)`) and
-/// appends the caustic photons in order.
+/// appends the caustic photons in order, one photon after another (the order
+/// [`trace_batch`] is tested against).
 pub fn trace_range(
     scene: &Scene,
     emitter: &Emitter,
@@ -54,22 +58,60 @@ pub fn trace_range(
             counts.absorbed += 1;
             continue;
         };
-        match trace_photon(scene, e.origin, e.direction, e.power, &mut rng) {
-            Fate::Stored(c) => {
-                counts.stored += 1;
-                out.push(c);
-            }
-            Fate::Absorbed => counts.absorbed += 1,
-            Fate::Escaped => counts.escaped += 1,
-            Fate::Direct => counts.direct += 1,
-            Fate::Capped => counts.capped += 1,
-        }
+        let fate = trace_photon(scene, e.origin, e.direction, e.power, &mut rng);
+        tally(&mut counts, fate, out);
     }
     counts
 }
 
+/// Triangles from which a scene's photons are traced in [`coherent`] order: about 1 MiB of
+/// triangle records (64 bytes each) and as much again of BVH nodes.
+pub const COHERENT_TRIANGLES: usize = 1 << 14;
+
+/// [`trace_range`] in parallel tasks, concatenated in photon order.
+fn in_photon_order(
+    scene: &Scene,
+    emitter: &Emitter,
+    seed: u64,
+    shard: Shard,
+    range: Range<u64>,
+    out: &mut Vec<Caustic>,
+) -> Counts {
+    let tasks = (range.end - range.start).div_ceil(TASK);
+    let parts: Vec<(Vec<Caustic>, Counts)> = (0..tasks)
+        .into_par_iter()
+        .map(|t| {
+            let start = range.start + t * TASK;
+            let end = (start + TASK).min(range.end);
+            let mut part = Vec::new();
+            let counts = trace_range(scene, emitter, seed, shard, start..end, &mut part);
+            (part, counts)
+        })
+        .collect();
+    let mut counts = Counts::default();
+    for (part, c) in parts {
+        out.extend(part);
+        counts += c;
+    }
+    counts
+}
+
+/// Counts a photon's fate, keeping it if it was stored.
+fn tally(counts: &mut Counts, fate: Fate, out: &mut Vec<Caustic>) {
+    match fate {
+        Fate::Stored(c) => {
+            counts.stored += 1;
+            out.push(c);
+        }
+        Fate::Absorbed => counts.absorbed += 1,
+        Fate::Escaped => counts.escaped += 1,
+        Fate::Direct => counts.direct += 1,
+        Fate::Capped => counts.capped += 1,
+    }
+}
+
 /// Traces the shard's photons `range` (as in [`trace_range`]) in parallel tasks, results in
-/// photon order (independent of the thread count).
+/// photon order (independent of the thread count and of the order they are traced in).
 pub fn trace_batch(
     scene: &Scene,
     emitter: &Emitter,
@@ -77,24 +119,104 @@ pub fn trace_batch(
     shard: Shard,
     range: Range<u64>,
 ) -> (Vec<Caustic>, Counts) {
-    let tasks = (range.end - range.start).div_ceil(TASK);
-    let parts: Vec<(Vec<Caustic>, Counts)> = (0..tasks)
-        .into_par_iter()
-        .map(|t| {
-            let start = range.start + t * TASK;
-            let end = (start + TASK).min(range.end);
-            let mut out = Vec::new();
-            let counts = trace_range(scene, emitter, seed, shard, start..end, &mut out);
-            (out, counts)
-        })
-        .collect();
+    let mut all = Vec::new();
     let mut counts = Counts::default();
-    let mut all = Vec::with_capacity(parts.iter().map(|p| p.0.len()).sum());
-    for (part, c) in parts {
-        all.extend(part);
-        counts += c;
+    let mut blocks = Blocks::default();
+    let mut at = range.start;
+    while at < range.end {
+        let end = (at + BATCH).min(range.end);
+        counts += blocks.trace(scene, emitter, seed, shard, at..end, &mut all);
+        at = end;
     }
     (all, counts)
+}
+
+/// Blocks of at most [`BATCH`] photons, emitted in photon order, traced in [`coherent`] order
+/// (by light and direction, which keeps consecutive rays in the same part of the BVH), the
+/// fates put back in photon order. The buffers are kept from one block to the next.
+///
+/// Coherence pays where the triangles do not fit the core's cache: 2 threads, 1e6 photons,
+/// against photon order (`scripts/bench-baseline`): `sphere` (65026 triangles) 1.32x,
+/// `cognac` (131k) 1.33x, but `ring` (3074) 0.93x, the sorting costing more than it saves.
+/// Scenes of fewer than [`COHERENT_TRIANGLES`] triangles are traced in photon order.
+#[derive(Default)]
+pub struct Blocks {
+    /// What each photon's light emits, its random stream after emission, and the light.
+    emitted: Vec<Option<(EmittedPhoton, PhotonRng, u64)>>,
+    /// Sort keys: light (16 bits), direction (32), the photon's place in the block (16), so
+    /// keys are distinct and the order is a function of the photons alone.
+    order: Vec<u64>,
+    traced: Vec<(usize, Fate)>,
+    fates: Vec<Fate>,
+}
+
+impl Blocks {
+    /// Traces the shard's photons `range` (at most [`BATCH`]) and appends the caustic photons
+    /// in photon order.
+    pub fn trace(
+        &mut self,
+        scene: &Scene,
+        emitter: &Emitter,
+        seed: u64,
+        shard: Shard,
+        range: Range<u64>,
+        out: &mut Vec<Caustic>,
+    ) -> Counts {
+        let photons = (range.end - range.start) as usize;
+        assert!(photons <= BATCH as usize, "a block of {photons} photons");
+        if scene.triangle_count() < COHERENT_TRIANGLES {
+            return in_photon_order(scene, emitter, seed, shard, range, out);
+        }
+        (0..photons)
+            .into_par_iter()
+            .with_min_len(TASK as usize)
+            .map(|i| {
+                let k = shard.global(range.start + i as u64);
+                let mut rng = PhotonRng::new(seed, k);
+                let e = emitter.emit(scene, seed, k, &mut rng)?;
+                let light = emitter.plan_of(k).unwrap_or(0) as u64;
+                Some((e, rng, light))
+            })
+            .collect_into_vec(&mut self.emitted);
+        self.order.clear();
+        self.order
+            .extend(self.emitted.iter().enumerate().filter_map(|(i, e)| {
+                let (e, _, light) = e.as_ref()?;
+                let direction = coherent::direction_key(e.direction) as u64;
+                Some(((light & 0xffff) << 48) | (direction << 16) | i as u64)
+            }));
+        self.order.par_sort_unstable();
+        let emitted = &self.emitted;
+        self.order
+            .par_iter()
+            .with_min_len(TASK as usize)
+            .map(|&key| {
+                let i = (key & 0xffff) as usize;
+                let Some((e, rng, _)) = &emitted[i] else {
+                    unreachable!("only emitted photons are ordered")
+                };
+                let mut rng = rng.clone();
+                (
+                    i,
+                    trace_photon(scene, e.origin, e.direction, e.power, &mut rng),
+                )
+            })
+            .collect_into_vec(&mut self.traced);
+        // Photons their light does not emit (no aimed region) count as absorbed.
+        self.fates.clear();
+        self.fates.resize(photons, Fate::Absorbed);
+        for &(i, fate) in &self.traced {
+            self.fates[i] = fate;
+        }
+        let mut counts = Counts {
+            emitted: photons as u64,
+            ..Counts::default()
+        };
+        for &fate in &self.fates {
+            tally(&mut counts, fate, out);
+        }
+        counts
+    }
 }
 
 /// Traces the shard and writes its photon stream to `w`; `progress` is told the number of
@@ -124,9 +246,19 @@ pub fn run<W: Write>(
     if possible {
         let mut at = range.start;
         let mut records: Vec<Photon> = Vec::new();
+        let mut blocks = Blocks::default();
+        let mut caustics = Vec::new();
         while at < range.end {
             let end = (at + BATCH).min(range.end);
-            let (caustics, c) = trace_batch(scene, &emitter, opts.seed, opts.shard, at..end);
+            caustics.clear();
+            let c = blocks.trace(
+                scene,
+                &emitter,
+                opts.seed,
+                opts.shard,
+                at..end,
+                &mut caustics,
+            );
             // Quantising (RGBE, direction angles) is done in parallel too.
             caustics
                 .par_iter()

@@ -81,7 +81,7 @@ pub fn trace_photon_observed(
     let mut specular_bounces = 0u32;
     for _ in 0..MAX_BOUNCES {
         on_ray(&ray);
-        let Some(hit) = scene.intersect(&ray) else {
+        let Some(hit) = scene.intersect_uncoloured(&ray) else {
             return Fate::Escaped;
         };
         // Beer's law over the distance travelled inside the current medium, per channel.
@@ -103,9 +103,9 @@ pub fn trace_photon_observed(
             });
         };
         let direction = match &scattering {
-            Scattering::Pass { media: through } => {
+            Scattering::Pass { crossing } => {
                 // Inside a medium of higher priority: not a boundary, go straight on.
-                media = *through;
+                media.cross(crossing);
                 ray = Ray::new(hit.spawn(d), d);
                 continue;
             }
@@ -121,7 +121,7 @@ pub fn trace_photon_observed(
                     return Fate::Absorbed;
                 }
                 let b = boundary.choose(rng.next_f32());
-                media = boundary.media(b, &media);
+                boundary.follow(b, &mut media);
                 b.direction
             }
         };

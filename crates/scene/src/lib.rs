@@ -64,7 +64,7 @@ pub use identity::{scene_hash, scene_hash_of};
 pub use light::{Light, LightKind};
 pub use load::{MAX_TEXELS, MAX_TRIANGLES};
 pub use material::Material;
-pub use medium::{Interface, Medium, MediumStack};
+pub use medium::{Crossing, Interface, Medium, MediumStack};
 pub use mirror::reflect;
 pub use ray::Ray;
 pub use scene::{Hit, Scene, SpecularObject};

@@ -43,6 +43,16 @@ pub enum Interface {
     True { eta_i: f32, eta_t: f32 },
 }
 
+/// What crossing a solid's surface does to the media a path is in: a few bytes where the
+/// whole stack is 200 (the photon tracer updates its one stack in place).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Crossing {
+    /// Into the solid of this medium.
+    Enter(Medium),
+    /// Out of the solid of this material.
+    Exit(u32),
+}
+
 /// The media a path is in (fixed capacity, no allocation), starting in air.
 #[derive(Clone, Copy, Debug)]
 pub struct MediumStack {
@@ -139,6 +149,21 @@ impl MediumStack {
             self.media[self.len] = medium;
             self.len += 1;
         }
+    }
+
+    /// Records a crossing ([`MediumStack::enter`] or [`MediumStack::exit`]).
+    pub fn cross(&mut self, crossing: &Crossing) {
+        match *crossing {
+            Crossing::Enter(m) => self.enter(m),
+            Crossing::Exit(material) => self.exit(material),
+        }
+    }
+
+    /// The media after `crossing`.
+    pub fn crossed(&self, crossing: &Crossing) -> MediumStack {
+        let mut after = *self;
+        after.cross(crossing);
+        after
     }
 
     /// Records that the path left the solid of `material` (the latest entry of it).

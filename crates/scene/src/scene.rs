@@ -248,7 +248,17 @@ impl Scene {
     pub fn intersect(&self, ray: &Ray) -> Option<Hit> {
         let g = &self.geometry;
         let (id, t, b) = bvh::closest_uv(&g.tree, &g.triangles, g.scale, ray)?;
-        Some(self.hit_record(id, t, b))
+        Some(self.hit_record(id, t, b, true))
+    }
+
+    /// [`Scene::intersect`] without the receiver's colour (`color` is white: no vertex colour
+    /// or texture is read), for paths that do not shade: photons store the power that arrives,
+    /// and the renderer applies the receiver's colour where it looks.
+    #[inline]
+    pub fn intersect_uncoloured(&self, ray: &Ray) -> Option<Hit> {
+        let g = &self.geometry;
+        let (id, t, b) = bvh::closest_uv(&g.tree, &g.triangles, g.scale, ray)?;
+        Some(self.hit_record(id, t, b, false))
     }
 
     /// The raw closest hit, (index in BVH order, t), without the hit record: the
@@ -275,7 +285,7 @@ impl Scene {
         bvh::any(&g.tree, &g.triangles, g.scale, ray)
     }
 
-    fn hit_record(&self, id: u32, t: f32, b: bvh::Barycentric) -> Hit {
+    fn hit_record(&self, id: u32, t: f32, b: bvh::Barycentric, coloured: bool) -> Hit {
         let g = &self.geometry;
         let i = id as usize;
         let packed = &g.triangles[i];
@@ -293,10 +303,10 @@ impl Scene {
             ng
         };
         let mut color = match g.colors.get(i) {
-            Some(c) => c[0] * w + c[1] * u + c[2] * v,
-            None => Vec3::ONE,
+            Some(c) if coloured => c[0] * w + c[1] * u + c[2] * v,
+            _ => Vec3::ONE,
         };
-        if packed.flags & geometry::TEXTURED != 0 {
+        if coloured && packed.flags & geometry::TEXTURED != 0 {
             color *= self.texture_color(i, packed.material, w, u, v);
         }
         Hit {

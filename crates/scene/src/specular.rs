@@ -17,7 +17,7 @@ use glam::Vec3;
 
 use crate::RayDifferential;
 use crate::dielectric::{fresnel, refract};
-use crate::medium::{Interface, Medium, MediumStack};
+use crate::medium::{Crossing, Interface, Medium, MediumStack};
 use crate::{Hit, Material, reflect};
 
 /// One outgoing branch of a specular interaction.
@@ -85,8 +85,8 @@ impl Branch {
 #[derive(Clone, Copy, Debug)]
 pub enum Scattering {
     /// A false interface (the surface of a solid inside a medium of higher priority): the ray
-    /// goes straight on in `media`, with no bounce.
-    Pass { media: MediumStack },
+    /// goes straight on, with no bounce, having made this crossing.
+    Pass { crossing: Crossing },
     /// A perfect mirror: one reflected branch.
     Mirror(Branch),
     /// A real dielectric boundary.
@@ -102,9 +102,9 @@ pub struct Boundary {
     pub refracted: Option<Branch>,
     /// F: the probability with which a photon follows the reflection.
     pub fresnel: f32,
-    /// The media on the far side, where the refracted branch travels (the reflected one stays
-    /// in the media it came in).
-    pub through: MediumStack,
+    /// The crossing into the far side, where the refracted branch travels (the reflected one
+    /// stays in the media it came in).
+    pub crossing: Crossing,
 }
 
 impl Boundary {
@@ -120,9 +120,16 @@ impl Boundary {
     /// The media a branch of this boundary travels in, for a path that arrived in `before`.
     pub fn media(&self, branch: &Branch, before: &MediumStack) -> MediumStack {
         if branch.eta.is_some() {
-            self.through
+            before.crossed(&self.crossing)
         } else {
             *before
+        }
+    }
+
+    /// [`Boundary::media`] in place: `media` becomes the media `branch` travels in.
+    pub fn follow(&self, branch: &Branch, media: &mut MediumStack) {
+        if branch.eta.is_some() {
+            media.cross(&self.crossing);
         }
     }
 }
@@ -162,15 +169,16 @@ pub fn scatter(material: &Material, hit: &Hit, d: Vec3, media: &MediumStack) -> 
             };
             // Outward geometric normals: travelling against one enters the solid.
             let entering = d.dot(hit.geometric_normal) < 0.0;
-            let mut through = *media;
-            if entering {
-                through.enter(medium);
+            let crossing = if entering {
+                Crossing::Enter(medium)
             } else {
-                through.exit(hit.material);
-            }
+                Crossing::Exit(hit.material)
+            };
             match media.interface(&medium, entering) {
-                Interface::False => Some(Scattering::Pass { media: through }),
-                Interface::True { eta_i, eta_t } => Some(dielectric(hit, d, eta_i, eta_t, through)),
+                Interface::False => Some(Scattering::Pass { crossing }),
+                Interface::True { eta_i, eta_t } => {
+                    Some(dielectric(hit, d, eta_i, eta_t, crossing))
+                }
             }
         }
         _ => None,
@@ -178,7 +186,7 @@ pub fn scatter(material: &Material, hit: &Hit, d: Vec3, media: &MediumStack) -> 
 }
 
 /// Both branches at a real boundary from index `eta_i` into `eta_t`.
-fn dielectric(hit: &Hit, d: Vec3, eta_i: f32, eta_t: f32, through: MediumStack) -> Scattering {
+fn dielectric(hit: &Hit, d: Vec3, eta_i: f32, eta_t: f32, crossing: Crossing) -> Scattering {
     let eta = eta_i / eta_t;
     let ng = facing(hit.geometric_normal, -d);
     let about = |n: Vec3| {
@@ -207,7 +215,7 @@ fn dielectric(hit: &Hit, d: Vec3, eta_i: f32, eta_t: f32, through: MediumStack) 
         reflected: branch(r, f, None),
         refracted: t.map(|t| branch(t, 1.0 - f, Some(eta))),
         fresnel: f,
-        through,
+        crossing,
     })
 }
 
@@ -382,9 +390,10 @@ mod tests {
             priority: 1,
         };
         let h = hit(Vec3::Y, Vec3::Y, 1);
-        let Some(Scattering::Pass { media: after }) = scatter(&liquid, &h, -Vec3::Y, &media) else {
+        let Some(Scattering::Pass { crossing }) = scatter(&liquid, &h, -Vec3::Y, &media) else {
             panic!("expected a false interface");
         };
+        let after = media.crossed(&crossing);
         assert!(after.contains(1) && after.contains(0));
         assert_eq!(after.current().map(|m| m.material), Some(0));
     }

@@ -73,6 +73,7 @@ const AXES: [(usize, usize, usize); 6] = [
 
 impl RaySpace {
     /// Branch-free up to the divisions.
+    #[inline]
     pub fn new(origin: Vec3A, direction: Vec3A) -> RaySpace {
         let a = direction.abs();
         // kz: the largest component, the first of equals except that z wins ties with x.

@@ -52,7 +52,7 @@ fn follow(
             Scattering::Pass { .. } => panic!("no nested media here"),
             Scattering::Mirror(b) => (*b, media),
             Scattering::Dielectric(b) => match (&b.refracted, refract) {
-                (Some(t), true) => (*t, b.through),
+                (Some(t), true) => (*t, b.media(t, &media)),
                 _ => (b.reflected, media),
             },
         };

@@ -279,6 +279,11 @@ fn closest_and_any_hit_agree_with_brute_force() {
                     "counter-clockwise normal"
                 );
                 assert_eq!(h.shading_normal, h.geometric_normal);
+                // The photons' hit record is the same but for the colour.
+                let mut plain = s.intersect_uncoloured(&ray).unwrap();
+                assert_eq!(plain.color, Vec3::ONE);
+                plain.color = h.color;
+                assert_eq!(plain, h);
             }
             (None, None) => {}
             // Only edge-grazing rays may disagree; they are rare enough to count.

@@ -1,0 +1,75 @@
+//! The order photons of a batch are traced in: by light, then by direction along a Morton
+//! curve over the octahedral map of the sphere, so that photons traced one after another (and
+//! the tasks of a thread) follow neighbouring rays through the same BVH nodes and triangles.
+//!
+//! The low-discrepancy emission spreads consecutive photon numbers as far apart as it can,
+//! which is the worst order for the caches: on `sphere`, tracing a batch of 65536 photons in
+//! this order is about 1.3 to 1.5 times faster than in photon order. Each photon is traced on
+//! its own (its random numbers are its own stream), so the order changes no result; the
+//! photons are written in photon order.
+
+use glam::Vec3;
+
+/// Bits per octahedral coordinate in [`direction_key`].
+const BITS: u32 = 16;
+
+/// A key whose order is a Morton (Z-order) curve over the octahedral map of unit `d`: close
+/// keys are close directions. Non-finite directions get the largest key.
+pub fn direction_key(d: Vec3) -> u32 {
+    let l1 = d.x.abs() + d.y.abs() + d.z.abs();
+    if !(l1.is_finite() && l1 > 0.0) {
+        return u32::MAX;
+    }
+    let (x, y) = (d.x / l1, d.y / l1);
+    // The lower hemisphere folds onto the corners of the square.
+    let (u, v) = if d.z < 0.0 {
+        ((1.0 - y.abs()).copysign(x), (1.0 - x.abs()).copysign(y))
+    } else {
+        (x, y)
+    };
+    let max = ((1u32 << BITS) - 1) as f32;
+    let q = |a: f32| ((a * 0.5 + 0.5).clamp(0.0, 1.0) * max) as u32;
+    spread(q(u)) | (spread(q(v)) << 1)
+}
+
+/// The low 16 bits of `x` moved to the even bits.
+fn spread(x: u32) -> u32 {
+    let mut x = x & 0xffff;
+    x = (x | (x << 8)) & 0x00ff_00ff;
+    x = (x | (x << 4)) & 0x0f0f_0f0f;
+    x = (x | (x << 2)) & 0x3333_3333;
+    (x | (x << 1)) & 0x5555_5555
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn unit(x: f32, y: f32, z: f32) -> Vec3 {
+        Vec3::new(x, y, z).normalize()
+    }
+
+    #[test]
+    fn spread_interleaves() {
+        assert_eq!(spread(0xffff), 0x5555_5555);
+        assert_eq!(spread(0b101), 0b10001);
+    }
+
+    #[test]
+    fn nearby_directions_get_nearby_keys_and_opposite_ones_do_not() {
+        let a = direction_key(unit(0.3, 0.4, 0.8));
+        let b = direction_key(unit(0.3001, 0.4, 0.8));
+        let c = direction_key(unit(-0.3, -0.4, -0.8));
+        assert!(a.abs_diff(b) < 1 << 12, "{a} {b}");
+        assert!(a.abs_diff(c) > 1 << 28, "{a} {c}");
+        // The poles and the equator are all distinct and in range.
+        let keys: Vec<u32> = [Vec3::Z, -Vec3::Z, Vec3::X, -Vec3::X, Vec3::Y, -Vec3::Y]
+            .map(direction_key)
+            .to_vec();
+        for (i, k) in keys.iter().enumerate() {
+            assert!(keys[i + 1..].iter().all(|o| o != k), "{keys:?}");
+        }
+        assert_eq!(direction_key(Vec3::NAN), u32::MAX);
+        assert_eq!(direction_key(Vec3::ZERO), u32::MAX);
+    }
+}
