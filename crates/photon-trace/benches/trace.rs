@@ -6,8 +6,8 @@
 //! All rates are per CPU-second of this process (the machine is shared; wall-clock rates would
 //! measure the other jobs), so 2 threads show the cost of parallelism, not the speed-up.
 //!
-//! A second baseline replays the very rays the tracer casts (recorded from the same photons)
-//! through the raw query: `rays/photon` and `efficiency` (the replay's time over the tracing
+//! A second baseline replays the very rays the tracer casts (recorded from the same photons, in
+//! the order it casts them) through the raw query: `rays/photon` and `efficiency` (the replay's time over the tracing
 //! time for the same photons) say how close tracing is to pure ray casting.
 //!
 //! `cargo bench -p photon-trace --bench trace` (scenes from scenes/; PHOTONS=N to change the
@@ -18,6 +18,7 @@ use std::time::Instant;
 
 use glam::Vec3;
 use photon_trace::rng::PhotonRng;
+use photon_trace::run::{BATCH, COHERENT_TRIANGLES};
 use photon_trace::{Aiming, Emitter, Sequence, Shard, trace_batch, trace_photon_observed};
 use rayon::prelude::*;
 use scene::{Ray, Scene};
@@ -90,14 +91,31 @@ fn photon_rate(scene: &Scene, n: u64, aiming: Aiming) -> (f64, u64) {
     (n as f64 / cpu, counts.stored)
 }
 
-/// The rays the tracer casts for photons 0..n (seed 1, as in `photon_rate`).
+/// The rays the tracer casts for photons 0..n (seed 1, as in `photon_rate`), in the order it
+/// casts them: by photon, the photons of each block in coherent order where the tracer uses it.
 fn record_rays(scene: &Scene, n: u64, aiming: Aiming) -> Vec<Ray> {
     let emitter = Emitter::new(scene, n, aiming, Sequence::R2);
     let mut rays = Vec::new();
-    for k in 0..n {
-        let mut rng = PhotonRng::new(1, k);
-        if let Some(e) = emitter.emit(scene, 1, k, &mut rng) {
-            trace_photon_observed(scene, e.origin, e.direction, e.power, &mut rng, &mut |r| {
+    let mut block = Vec::new();
+    let coherent = scene.triangle_count() >= COHERENT_TRIANGLES;
+    for start in (0..n).step_by(BATCH as usize) {
+        block.clear();
+        for k in start..(start + BATCH).min(n) {
+            let mut rng = PhotonRng::new(1, k);
+            if let Some(e) = emitter.emit(scene, 1, k, &mut rng) {
+                let light = emitter.plan_of(k).unwrap_or(0);
+                let place = (k - start) as usize;
+                let key = if coherent {
+                    photon_trace::coherent::key(light, e.direction, place)
+                } else {
+                    place as u64
+                };
+                block.push((key, e, rng));
+            }
+        }
+        block.sort_unstable_by_key(|&(key, ..)| key);
+        for (_, e, rng) in &mut block {
+            trace_photon_observed(scene, e.origin, e.direction, e.power, rng, &mut |r| {
                 rays.push(*r)
             });
         }

@@ -10,6 +10,18 @@
 
 use glam::Vec3;
 
+/// The sort key of the photon at `place` (below 2^16) in its block, emitted by light `light`
+/// along `direction`: light (16 bits), direction (32), place (16). Keys are distinct, so the
+/// order is a function of the photons alone.
+pub fn key(light: usize, direction: Vec3, place: usize) -> u64 {
+    ((light as u64 & 0xffff) << 48) | ((direction_key(direction) as u64) << 16) | place as u64
+}
+
+/// The place in its block of the photon of `key`.
+pub fn place(key: u64) -> usize {
+    (key & 0xffff) as usize
+}
+
 /// Bits per octahedral coordinate in [`direction_key`].
 const BITS: u32 = 16;
 

@@ -142,9 +142,8 @@ pub fn trace_batch(
 #[derive(Default)]
 pub struct Blocks {
     /// What each photon's light emits, its random stream after emission, and the light.
-    emitted: Vec<Option<(EmittedPhoton, PhotonRng, u64)>>,
-    /// Sort keys: light (16 bits), direction (32), the photon's place in the block (16), so
-    /// keys are distinct and the order is a function of the photons alone.
+    emitted: Vec<Option<(EmittedPhoton, PhotonRng, usize)>>,
+    /// The emitted photons' [`coherent::key`]s.
     order: Vec<u64>,
     traced: Vec<(usize, Fate)>,
     fates: Vec<Fate>,
@@ -174,7 +173,7 @@ impl Blocks {
                 let k = shard.global(range.start + i as u64);
                 let mut rng = PhotonRng::new(seed, k);
                 let e = emitter.emit(scene, seed, k, &mut rng)?;
-                let light = emitter.plan_of(k).unwrap_or(0) as u64;
+                let light = emitter.plan_of(k).unwrap_or(0);
                 Some((e, rng, light))
             })
             .collect_into_vec(&mut self.emitted);
@@ -182,8 +181,7 @@ impl Blocks {
         self.order
             .extend(self.emitted.iter().enumerate().filter_map(|(i, e)| {
                 let (e, _, light) = e.as_ref()?;
-                let direction = coherent::direction_key(e.direction) as u64;
-                Some(((light & 0xffff) << 48) | (direction << 16) | i as u64)
+                Some(coherent::key(*light, e.direction, i))
             }));
         self.order.par_sort_unstable();
         let emitted = &self.emitted;
@@ -191,7 +189,7 @@ impl Blocks {
             .par_iter()
             .with_min_len(TASK as usize)
             .map(|&key| {
-                let i = (key & 0xffff) as usize;
+                let i = coherent::place(key);
                 let Some((e, rng, _)) = &emitted[i] else {
                     unreachable!("only emitted photons are ordered")
                 };
