@@ -7,7 +7,10 @@
 //!
 //! The paper's estimate (`knn-*`, `cone-*`) with the paper's independent random emission; the
 //! footprint kernels with the low-discrepancy emission (the defaults); and the crossings
-//! (`knn-100-r2`, `auto-32-random`) that tell the two changes apart.
+//! (`knn-100-r2`, `auto-32-random`) that tell the two changes apart. `cone1-200-r2` is the
+//! paper's disc with the cone filter at k = 1 (weights falling to zero at the rim, where
+//! evenly spread photons enter and leave the disc) on the low-discrepancy map: the best on the
+//! smooth mirror caustic.
 
 /// One setting.
 #[derive(Clone, Debug, PartialEq, Eq)]
@@ -68,6 +71,12 @@ pub const SETTINGS: &[(&str, &str, &str, bool)] = &[
         "--sequence r2",
         "--estimate knn --nearest 100",
         false,
+    ),
+    (
+        "cone1-200-r2",
+        "--sequence r2",
+        "--estimate knn --nearest 200 --filter cone --cone-k 1 --spp 2",
+        true,
     ),
     ("footprint", "--sequence r2", "--estimate footprint", false),
     (
