@@ -103,10 +103,9 @@ fn record_rays(scene: &Scene, n: u64, aiming: Aiming) -> Vec<Ray> {
         for k in start..(start + BATCH).min(n) {
             let mut rng = PhotonRng::new(1, k);
             if let Some(e) = emitter.emit(scene, 1, k, &mut rng) {
-                let light = emitter.plan_of(k).unwrap_or(0);
                 let place = (k - start) as usize;
                 let key = if coherent {
-                    photon_trace::coherent::key(light, e.direction, place)
+                    photon_trace::coherent::key(e.light, e.direction, place)
                 } else {
                     place as u64
                 };

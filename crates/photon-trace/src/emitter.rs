@@ -44,9 +44,11 @@ pub struct Emitter {
     pub sequence: Sequence,
 }
 
-/// One emitted photon: origin, unit direction, power (normalised as above).
+/// One emitted photon: its light, origin, unit direction, power (normalised as above).
 #[derive(Clone, Copy, Debug)]
 pub struct EmittedPhoton {
+    /// Index of the light in `Scene::lights`.
+    pub light: usize,
     pub origin: Vec3,
     pub direction: Vec3,
     pub power: Vec3,
@@ -140,11 +142,6 @@ impl Emitter {
         }
     }
 
-    /// The index in [`Emitter::lights`] of the light that emits photon `k`.
-    pub fn plan_of(&self, k: u64) -> Option<usize> {
-        self.lights.iter().position(|p| p.range.contains(&k))
-    }
-
     /// Photon `k` of the run of `seed` (None when its light has nothing to aim at). With the
     /// random sequence, consumes the first draws of `rng` (photon `k`'s generator).
     pub fn emit(
@@ -154,7 +151,7 @@ impl Emitter {
         k: u64,
         rng: &mut PhotonRng,
     ) -> Option<EmittedPhoton> {
-        let plan = &self.lights[self.plan_of(k)?];
+        let plan = self.lights.iter().find(|p| p.range.contains(&k))?;
         let (direction, inv_pdf) = match self.sequence {
             Sequence::Random => plan.aim.sample(rng)?,
             Sequence::R2 => {
@@ -165,6 +162,7 @@ impl Emitter {
         let intensity = scene.lights[plan.light].radiant_intensity(direction);
         let power = (intensity.as_dvec3() * (inv_pdf * plan.scale)).as_vec3();
         Some(EmittedPhoton {
+            light: plan.light,
             origin: plan.position,
             direction,
             power,

@@ -141,8 +141,8 @@ pub fn trace_batch(
 /// Scenes of fewer than [`COHERENT_TRIANGLES`] triangles are traced in photon order.
 #[derive(Default)]
 pub struct Blocks {
-    /// What each photon's light emits, its random stream after emission, and the light.
-    emitted: Vec<Option<(EmittedPhoton, PhotonRng, usize)>>,
+    /// What each photon's light emits, and its random stream after emission.
+    emitted: Vec<Option<(EmittedPhoton, PhotonRng)>>,
     /// The emitted photons' [`coherent::key`]s.
     order: Vec<u64>,
     traced: Vec<(usize, Fate)>,
@@ -173,15 +173,14 @@ impl Blocks {
                 let k = shard.global(range.start + i as u64);
                 let mut rng = PhotonRng::new(seed, k);
                 let e = emitter.emit(scene, seed, k, &mut rng)?;
-                let light = emitter.plan_of(k).unwrap_or(0);
-                Some((e, rng, light))
+                Some((e, rng))
             })
             .collect_into_vec(&mut self.emitted);
         self.order.clear();
         self.order
             .extend(self.emitted.iter().enumerate().filter_map(|(i, e)| {
-                let (e, _, light) = e.as_ref()?;
-                Some(coherent::key(*light, e.direction, i))
+                let (e, _) = e.as_ref()?;
+                Some(coherent::key(e.light, e.direction, i))
             }));
         self.order.par_sort_unstable();
         let emitted = &self.emitted;
@@ -190,7 +189,7 @@ impl Blocks {
             .with_min_len(TASK as usize)
             .map(|&key| {
                 let i = coherent::place(key);
-                let Some((e, rng, _)) = &emitted[i] else {
+                let Some((e, rng)) = &emitted[i] else {
                     unreachable!("only emitted photons are ordered")
                 };
                 let mut rng = rng.clone();
