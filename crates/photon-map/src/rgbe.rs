@@ -24,7 +24,8 @@ pub fn encode_rgbe(c: Vec3) -> [u8; 4] {
         return [0; 4];
     };
     let scale = exp2i(8 - e);
-    let m = c.map(|x| (x as f64 * scale).floor().clamp(0.0, 255.0) as u8);
+    // The channels are clamped to [0, MAX_VALUE]: `as u8` is floor, saturating at 255.
+    let m = c.map(|x| (x as f64 * scale) as u8);
     [m[0], m[1], m[2], (e + 128) as u8]
 }
 
@@ -63,8 +64,9 @@ pub fn encode_rgbe_dithered(c: Vec3, u: f32) -> [u8; 4] {
         if y < 1.5 {
             u8::from(u * 1.5 < y)
         } else {
-            // floor(y - 0.5 + u) + 0.5 has mean y; at most 255 since y <= 255.5 here.
-            (y - 0.5 + u).floor().min(255.0) as u8
+            // floor(y - 0.5 + u) + 0.5 has mean y; at most 255 since y <= 255.5 here. The
+            // argument is at least 1, so `as u8` is the floor (and saturates at 255).
+            (y - 0.5 + u) as u8
         }
     };
     let m = c.map(|x| dither(x as f64 * scale));

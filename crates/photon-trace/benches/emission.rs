@@ -124,14 +124,15 @@ fn main() {
             let t = Instant::now();
             let emitter = Emitter::new(&scene, photons, aiming, Sequence::R2);
             let setup = t.elapsed().as_secs_f64();
+            let emission = emitter.seeded(1);
             let c0 = cpu_seconds();
             let emitted: u64 = (0..photons.div_ceil(4096))
                 .into_par_iter()
                 .map(|c| {
                     (c * 4096..((c + 1) * 4096).min(photons))
                         .filter(|&k| {
-                            emitter
-                                .emit(&scene, 1, k, &mut PhotonRng::new(1, k))
+                            emission
+                                .emit(&scene, k, &mut PhotonRng::new(1, k))
                                 .is_some()
                         })
                         .count() as u64

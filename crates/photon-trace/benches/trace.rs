@@ -95,6 +95,7 @@ fn photon_rate(scene: &Scene, n: u64, aiming: Aiming) -> (f64, u64) {
 /// casts them: by photon, the photons of each block in coherent order where the tracer uses it.
 fn record_rays(scene: &Scene, n: u64, aiming: Aiming) -> Vec<Ray> {
     let emitter = Emitter::new(scene, n, aiming, Sequence::R2);
+    let emission = emitter.seeded(1);
     let mut rays = Vec::new();
     let mut block = Vec::new();
     let coherent = scene.triangle_count() >= COHERENT_TRIANGLES;
@@ -102,7 +103,7 @@ fn record_rays(scene: &Scene, n: u64, aiming: Aiming) -> Vec<Ray> {
         block.clear();
         for k in start..(start + BATCH).min(n) {
             let mut rng = PhotonRng::new(1, k);
-            if let Some(e) = emitter.emit(scene, 1, k, &mut rng) {
+            if let Some(e) = emission.emit(scene, k, &mut rng) {
                 let place = (k - start) as usize;
                 let key = if coherent {
                     photon_trace::coherent::key(e.light, e.direction, place)

@@ -204,9 +204,10 @@ impl Aim {
         };
         let f = MAP_FRACTION as f64;
         let (w, density) = if u < f {
-            let (w, cell) = map.sample_at(u / f, v);
+            // The map's cell is marked: its density is the map's constant.
+            let (w, _) = map.sample_at(u / f, v);
             let cones = self.holding(w.as_dvec3(), usize::MAX) as f64 / total;
-            (w, f * map.density(cell) + (1.0 - f) * cones)
+            (w, f * map.marked_density() + (1.0 - f) * cones)
         } else {
             let (w, inv) = self.cones_at(((u - f) / (1.0 - f)).min(ONE_BELOW), v, total);
             (w, f * map.density(map.cell_of(w)) + (1.0 - f) / inv)

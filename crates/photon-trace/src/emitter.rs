@@ -20,7 +20,7 @@ use crate::aim::Aim;
 use crate::cone::{Bounds, Cone};
 use crate::projection::ProjectionMap;
 use crate::rng::PhotonRng;
-use crate::sequence::{Sequence, r2};
+use crate::sequence::{R2, Sequence};
 use crate::shard::split;
 
 /// One light's share of the run.
@@ -142,8 +142,20 @@ impl Emitter {
         }
     }
 
-    /// Photon `k` of the run of `seed` (None when its light has nothing to aim at). With the
-    /// random sequence, consumes the first draws of `rng` (photon `k`'s generator).
+    /// The emission of the run of `seed`: what depends on the seed alone, computed once.
+    pub fn seeded(&self, seed: u64) -> Emission<'_> {
+        Emission {
+            emitter: self,
+            sequences: self
+                .lights
+                .iter()
+                .map(|p| R2::new(seed, p.light as u64))
+                .collect(),
+        }
+    }
+
+    /// Photon `k` of the run of `seed`: [`Emission::emit`] of [`Emitter::seeded`] (which
+    /// is cheaper for many photons).
     pub fn emit(
         &self,
         scene: &Scene,
@@ -151,11 +163,30 @@ impl Emitter {
         k: u64,
         rng: &mut PhotonRng,
     ) -> Option<EmittedPhoton> {
-        let plan = self.lights.iter().find(|p| p.range.contains(&k))?;
-        let (direction, inv_pdf) = match self.sequence {
+        self.seeded(seed).emit(scene, k, rng)
+    }
+}
+
+/// The photons of one run (one seed) of an [`Emitter`].
+#[derive(Clone, Debug)]
+pub struct Emission<'a> {
+    emitter: &'a Emitter,
+    /// Each light's low-discrepancy sequence (the seed's shift).
+    sequences: Vec<R2>,
+}
+
+impl Emission<'_> {
+    /// Photon `k` (None when its light has nothing to aim at). With the random sequence,
+    /// consumes the first draws of `rng` (photon `k`'s generator).
+    #[inline]
+    pub fn emit(&self, scene: &Scene, k: u64, rng: &mut PhotonRng) -> Option<EmittedPhoton> {
+        let e = self.emitter;
+        let i = e.lights.iter().position(|p| p.range.contains(&k))?;
+        let plan = &e.lights[i];
+        let (direction, inv_pdf) = match e.sequence {
             Sequence::Random => plan.aim.sample(rng)?,
             Sequence::R2 => {
-                let [u, v] = r2(seed, plan.light as u64, k);
+                let [u, v] = self.sequences[i].at(k);
                 plan.aim.sample_at(u, v)?
             }
         };

@@ -46,7 +46,7 @@ pub mod shard;
 pub mod stats;
 pub mod trace;
 
-pub use emitter::{Aiming, EmittedPhoton, Emitter};
+pub use emitter::{Aiming, Emission, EmittedPhoton, Emitter};
 pub use run::{Options, run, trace_batch, trace_range};
 pub use sequence::Sequence;
 pub use shard::Shard;

@@ -23,6 +23,10 @@ pub struct ProjectionMap {
     marked: Vec<u32>,
     /// Where each row's marked cells start in `marked` (rows + 1 offsets).
     row_start: Vec<u32>,
+    /// The row of each marked cell (`marked[i] / cols`, kept so that sampling divides nothing).
+    marked_row: Vec<u32>,
+    /// The density of [`ProjectionMap::sample`] inside a marked cell, `1 / solid_angle`.
+    marked_density: f64,
 }
 
 /// Rays cast per cell while building (a fixed 2 x 2 stratified pattern: no randomness, so every
@@ -84,13 +88,18 @@ impl ProjectionMap {
         let row_start = (0..=rows)
             .map(|r| marked.partition_point(|&c| c < r * cols) as u32)
             .collect();
-        Some(ProjectionMap {
+        let marked_row = marked.iter().map(|&c| c / cols).collect();
+        let mut map = ProjectionMap {
             rows,
             cols,
             mask,
             marked,
             row_start,
-        })
+            marked_row,
+            marked_density: 0.0,
+        };
+        map.marked_density = 1.0 / map.solid_angle();
+        Some(map)
     }
 
     pub fn cell_solid_angle(&self) -> f64 {
@@ -114,10 +123,15 @@ impl ProjectionMap {
         self.mask[cell as usize / 64] >> (cell % 64) & 1 == 1
     }
 
+    /// Density (per steradian) of [`ProjectionMap::sample`] in any marked cell.
+    pub fn marked_density(&self) -> f64 {
+        self.marked_density
+    }
+
     /// Density (per steradian) of [`ProjectionMap::sample`] at a direction in `cell`.
     pub fn density(&self, cell: u32) -> f64 {
         if self.is_marked(cell) {
-            1.0 / self.solid_angle()
+            self.marked_density
         } else {
             0.0
         }
@@ -139,19 +153,24 @@ impl ProjectionMap {
     pub fn sample_at(&self, u: f64, v: f64) -> (Vec3, u32) {
         let m = self.marked.len();
         let t = v * m as f64;
-        let row = (self.marked[(t as usize).min(m - 1)] / self.cols) as usize;
-        let (a, b) = (self.row_start[row] as f64, self.row_start[row + 1] as f64);
+        let row = self.marked_row[(t as usize).min(m - 1)];
+        let (a, b) = (
+            self.row_start[row as usize] as f64,
+            self.row_start[row as usize + 1] as f64,
+        );
         let height = ((t - a) / (b - a)).clamp(0.0, 1.0);
         let s = u * (b - a);
         let j = (s as usize).min((b - a) as usize - 1);
         let cell = self.marked[a as usize + j];
         let across = (s - j as f64).clamp(0.0, 1.0);
-        let (r, c) = (row as f64, (cell % self.cols) as f64);
-        let z = 1.0 - 2.0 * (r + height) / self.rows as f64;
-        let phi = std::f64::consts::TAU * (c + across) / self.cols as f64;
-        let sin = (1.0 - z * z).max(0.0).sqrt();
-        let d = glam::DVec3::new(sin * phi.cos(), sin * phi.sin(), z);
-        (d.as_vec3().normalize(), cell)
+        let c = cell - row * self.cols;
+        let z = 1.0 - 2.0 * (row as f64 + height) / self.rows as f64;
+        // The angle in f64 (exact to well below a cell), its sine and cosine in f32: the
+        // direction is f32 anyway.
+        let phi = (std::f64::consts::TAU * (c as f64 + across) / self.cols as f64) as f32;
+        let sin = (1.0 - z * z).max(0.0).sqrt() as f32;
+        let (sp, cp) = phi.sin_cos();
+        (Vec3::new(sin * cp, sin * sp, z as f32).normalize(), cell)
     }
 }
 

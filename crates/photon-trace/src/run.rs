@@ -50,11 +50,12 @@ pub fn trace_range(
     out: &mut Vec<Caustic>,
 ) -> Counts {
     let mut counts = Counts::default();
+    let emission = emitter.seeded(seed);
     for j in local {
         let k = shard.global(j);
         counts.emitted += 1;
         let mut rng = PhotonRng::new(seed, k);
-        let Some(e) = emitter.emit(scene, seed, k, &mut rng) else {
+        let Some(e) = emission.emit(scene, k, &mut rng) else {
             counts.absorbed += 1;
             continue;
         };
@@ -83,7 +84,7 @@ fn in_photon_order(
         .map(|t| {
             let start = range.start + t * TASK;
             let end = (start + TASK).min(range.end);
-            let mut part = Vec::new();
+            let mut part = Vec::with_capacity((end - start) as usize);
             let counts = trace_range(scene, emitter, seed, shard, start..end, &mut part);
             (part, counts)
         })
@@ -166,13 +167,14 @@ impl Blocks {
         if scene.triangle_count() < COHERENT_TRIANGLES {
             return in_photon_order(scene, emitter, seed, shard, range, out);
         }
+        let emission = emitter.seeded(seed);
         (0..photons)
             .into_par_iter()
             .with_min_len(TASK as usize)
             .map(|i| {
                 let k = shard.global(range.start + i as u64);
                 let mut rng = PhotonRng::new(seed, k);
-                let e = emitter.emit(scene, seed, k, &mut rng)?;
+                let e = emission.emit(scene, k, &mut rng)?;
                 Some((e, rng))
             })
             .collect_into_vec(&mut self.emitted);

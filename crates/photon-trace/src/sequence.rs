@@ -69,16 +69,33 @@ impl fmt::Display for Sequence {
 /// `2^64 / g` and `2^64 / g^2`, rounded (both odd, so the sequence's period is 2^64).
 const R2_STEP: [u64; 2] = [0xc13f_a9a9_02a6_328f, 0x91e1_0da5_c79e_7b1d];
 
+/// The R2 sequence of one `(seed, light)`: its random shift, hashed once.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct R2 {
+    shift: [u64; 2],
+}
+
+impl R2 {
+    pub fn new(seed: u64, light: u64) -> R2 {
+        let key = mix64(mix64(seed ^ 0x2545_f491_4f6c_dd1d).wrapping_add(mix64(light)));
+        R2 {
+            shift: [1, 2].map(|d| mix64(key.wrapping_add(d))),
+        }
+    }
+
+    /// The two uniform numbers of photon `k`.
+    #[inline]
+    pub fn at(&self, k: u64) -> [f64; 2] {
+        [0, 1].map(|d| {
+            let bits = self.shift[d].wrapping_add(k.wrapping_mul(R2_STEP[d]));
+            (bits >> 11) as f64 * (1.0 / (1u64 << 53) as f64)
+        })
+    }
+}
+
 /// The two uniform numbers of photon `k` from the R2 sequence of `(seed, light)`.
 pub fn r2(seed: u64, light: u64, k: u64) -> [f64; 2] {
-    let key = mix64(mix64(seed ^ 0x2545_f491_4f6c_dd1d).wrapping_add(mix64(light)));
-    let mut out = [0.0; 2];
-    for (d, x) in out.iter_mut().enumerate() {
-        let shift = mix64(key.wrapping_add(d as u64 + 1));
-        let bits = shift.wrapping_add(k.wrapping_mul(R2_STEP[d]));
-        *x = (bits >> 11) as f64 * (1.0 / (1u64 << 53) as f64);
-    }
-    out
+    R2::new(seed, light).at(k)
 }
 
 #[cfg(test)]
