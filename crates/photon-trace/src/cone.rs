@@ -151,7 +151,10 @@ impl Cone {
         let cos_t = 1.0 - s;
         // sin(theta) from s (2 - s) keeps narrow cones exact; the sign of r carries over.
         let sin_t = (s * (2.0 - s)).max(0.0).sqrt().copysign(r);
-        let (sp, cp) = phi.sin_cos();
+        // The angle's sine and cosine in f32 (the direction is f32 in the end; libm's f64
+        // sincos was a sixth of the emission's time).
+        let (sp, cp) = (phi as f32).sin_cos();
+        let (sp, cp) = (sp as f64, cp as f64);
         let [t, b, n] = self.frame;
         (t.as_dvec3() * (sin_t * cp) + b.as_dvec3() * (sin_t * sp) + n.as_dvec3() * cos_t)
             .as_vec3()

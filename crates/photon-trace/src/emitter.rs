@@ -120,7 +120,7 @@ impl Emitter {
                         aim.contains(d)
                             && light.radiant_intensity(d).max_element() > 0.0
                             && scene
-                                .intersect(&Ray::new(light.position, d))
+                                .intersect_uncoloured(&Ray::new(light.position, d))
                                 .is_some_and(|h| scene.material(&h).is_specular())
                     });
                     aim.with_map(map);

@@ -218,6 +218,23 @@ impl Blocks {
     }
 }
 
+/// Quantises a batch's caustic photons (RGBE, direction angles; in parallel) and writes them.
+fn write_batch<W: Write>(
+    caustics: &[Caustic],
+    records: &mut Vec<Photon>,
+    writer: &mut StreamWriter<W>,
+) -> Result<(), MapError> {
+    if caustics.is_empty() {
+        return Ok(());
+    }
+    caustics
+        .par_iter()
+        .with_min_len(1024)
+        .map(|c| Photon::new_dithered(c.position, c.power, c.incoming, c.dither))
+        .collect_into_vec(records);
+    writer.push_all(records)
+}
+
 /// Traces the shard and writes its photon stream to `w`; `progress` is told the number of
 /// photons done after each batch. Returns the statistics (and the writer).
 pub fn run<W: Write>(
@@ -243,31 +260,45 @@ pub fn run<W: Write>(
     // accounted for as emitted so that merged maps still normalise by the whole run.
     let possible = scene.has_specular() && emitter.lights.iter().any(|l| !l.aim.is_empty());
     if possible {
-        let mut at = range.start;
+        // Batch i + 1 is traced (by the pool) while this thread quantises and writes batch
+        // i, so that the pool is not idle while a batch is written.
         let mut records: Vec<Photon> = Vec::new();
         let mut blocks = Blocks::default();
-        let mut caustics = Vec::new();
-        while at < range.end {
+        let (mut tracing, mut writing) = (Vec::new(), Vec::new());
+        // The end of the batch in `writing`, when there is one.
+        let mut pending: Option<u64> = None;
+        let mut at = range.start;
+        while at < range.end || pending.is_some() {
             let end = (at + BATCH).min(range.end);
-            caustics.clear();
-            let c = blocks.trace(
-                scene,
-                &emitter,
-                opts.seed,
-                opts.shard,
-                at..end,
-                &mut caustics,
-            );
-            // Quantising (RGBE, direction angles) is done in parallel too.
-            caustics
-                .par_iter()
-                .with_min_len(1024)
-                .map(|c| Photon::new_dithered(c.position, c.power, c.incoming, c.dither))
-                .collect_into_vec(&mut records);
-            writer.push_all(&records)?;
-            counts += c;
-            at = end;
-            progress(at - range.start);
+            tracing.clear();
+            let mut traced = None;
+            let wrote = rayon::in_place_scope(|s| {
+                if at < end {
+                    s.spawn(|_| {
+                        let batch = at..end;
+                        let c = blocks.trace(
+                            scene,
+                            &emitter,
+                            opts.seed,
+                            opts.shard,
+                            batch,
+                            &mut tracing,
+                        );
+                        traced = Some(c);
+                    });
+                }
+                write_batch(&writing, &mut records, &mut writer)
+            });
+            wrote?;
+            if let Some(done) = pending.take() {
+                progress(done - range.start);
+            }
+            if let Some(c) = traced {
+                counts += c;
+                std::mem::swap(&mut tracing, &mut writing);
+                pending = Some(end);
+                at = end;
+            }
         }
     } else {
         counts.emitted = range.end - range.start;
