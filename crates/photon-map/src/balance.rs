@@ -20,6 +20,7 @@
 
 use rayon::prelude::*;
 
+use crate::nearest::prefetch;
 use crate::photon::{AXIS_LEAF, Photon};
 
 /// Nodes in the left subtree of a left-balanced (complete) binary tree of `m` nodes.
@@ -240,19 +241,6 @@ unsafe fn move_path(base: *mut Photon, n: usize, first: usize, len: usize, last:
 fn prefetch_photon(p: *const Photon) {
     prefetch(p as *const u8);
     prefetch((p as *const u8).wrapping_add(std::mem::size_of::<Photon>() - 1));
-}
-
-/// Asks the cache for the line holding `p` (a hint: never faults, whatever the address).
-#[inline(always)]
-fn prefetch<T>(p: *const T) {
-    #[cfg(target_arch = "x86_64")]
-    // SAFETY: a prefetch is only a hint; it reads nothing and cannot fault, even for an
-    // address outside any allocation (SSE is part of the x86_64 baseline).
-    unsafe {
-        core::arch::x86_64::_mm_prefetch(p as *const i8, core::arch::x86_64::_MM_HINT_T0)
-    }
-    #[cfg(not(target_arch = "x86_64"))]
-    let _ = p;
 }
 
 /// Cycles longer than this are cut into runs of this many slots.

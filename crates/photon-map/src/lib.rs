@@ -54,7 +54,7 @@ pub use format::{
 pub use huge_pages::advise_huge_pages;
 pub use map::PhotonMap;
 pub use merge::merge_headers;
-pub use nearest::{NearestPhotons, brute_force, dist2};
+pub use nearest::{NearestPhotons, brute_force, dist2, prefetch};
 pub use photon::{AXIS_LEAF, AXIS_MASK, Photon};
 pub use rgbe::{decode_rgbe, encode_rgbe, encode_rgbe_dithered};
 pub use unbalanced::build_unbalanced;

@@ -247,7 +247,7 @@ pub(crate) fn locate_heap(photons: &[Photon], x: [f32; 3], np: &mut NearestPhoto
 
 /// Asks the cache for the line holding `p` (a hint: never faults, whatever the address).
 #[inline(always)]
-pub(crate) fn prefetch<T>(p: *const T) {
+pub fn prefetch<T>(p: *const T) {
     #[cfg(target_arch = "x86_64")]
     // SAFETY: a prefetch is only a hint; it reads nothing and cannot fault, even for an
     // address outside any allocation (SSE is part of the x86_64 baseline).

@@ -132,6 +132,10 @@ pub fn trace_batch(
     (all, counts)
 }
 
+/// A photon as its light emits it, with its random stream after emission (None when its
+/// light has nothing to aim at).
+type Emitted = Option<(EmittedPhoton, PhotonRng)>;
+
 /// Blocks of at most [`BATCH`] photons, emitted in photon order, traced in [`coherent`] order
 /// (by light and direction, which keeps consecutive rays in the same part of the BVH), the
 /// fates put back in photon order. The buffers are kept from one block to the next.
@@ -143,7 +147,7 @@ pub fn trace_batch(
 #[derive(Default)]
 pub struct Blocks {
     /// What each photon's light emits, and its random stream after emission.
-    emitted: Vec<Option<(EmittedPhoton, PhotonRng)>>,
+    emitted: Vec<Emitted>,
     /// The emitted photons' [`coherent::key`]s.
     order: Vec<u64>,
     traced: Vec<(usize, Fate)>,
@@ -185,11 +189,20 @@ impl Blocks {
                 Some(coherent::key(e.light, e.direction, i))
             }));
         self.order.par_sort_unstable();
-        let emitted = &self.emitted;
-        self.order
+        let (emitted, order) = (&self.emitted, &self.order);
+        order
             .par_iter()
+            .enumerate()
             .with_min_len(TASK as usize)
-            .map(|&key| {
+            .map(|(j, &key)| {
+                // The block's photons (4.7 MB) outgrow the core's cache and are read here in
+                // sorted order, i.e. at random: ask for the next one's record in advance (an
+                // L3 miss per photon was 4% of the time on `sphere`).
+                if let Some(&next) = order.get(j + 1) {
+                    let p = (&emitted[coherent::place(next)] as *const Emitted).cast::<u8>();
+                    photon_map::prefetch(p);
+                    photon_map::prefetch(p.wrapping_add(std::mem::size_of::<Emitted>() - 1));
+                }
                 let i = coherent::place(key);
                 let Some((e, rng)) = &emitted[i] else {
                     unreachable!("only emitted photons are ordered")
