@@ -155,6 +155,16 @@ pub struct Blocks {
 }
 
 impl Blocks {
+    /// Buffers for blocks of up to `photons` photons.
+    pub fn with_capacity(photons: usize) -> Blocks {
+        Blocks {
+            emitted: Vec::with_capacity(photons),
+            order: Vec::with_capacity(photons),
+            traced: Vec::with_capacity(photons),
+            fates: Vec::with_capacity(photons),
+        }
+    }
+
     /// Traces the shard's photons `range` (at most [`BATCH`]) and appends the caustic photons
     /// in photon order.
     pub fn trace(
@@ -275,9 +285,12 @@ pub fn run<W: Write>(
     if possible {
         // Batch i + 1 is traced (by the pool) while this thread quantises and writes batch
         // i, so that the pool is not idle while a batch is written.
-        let mut records: Vec<Photon> = Vec::new();
-        let mut blocks = Blocks::default();
-        let (mut tracing, mut writing) = (Vec::new(), Vec::new());
+        // Allocated here, at full size: grown on a pool thread instead, the buffers came from
+        // that thread's malloc arena, and the peak RSS grew by 14 MiB on `sphere`.
+        let batch = BATCH as usize;
+        let mut records: Vec<Photon> = Vec::with_capacity(batch);
+        let mut blocks = Blocks::with_capacity(batch);
+        let (mut tracing, mut writing) = (Vec::with_capacity(batch), Vec::with_capacity(batch));
         // The end of the batch in `writing`, when there is one.
         let mut pending: Option<u64> = None;
         let mut at = range.start;
