@@ -205,6 +205,40 @@ mod tests {
         }
     }
 
+    /// `sample_at` is measure-preserving onto the marked cells: a well-spread point set of the
+    /// square puts the same number of directions into every marked cell (R2 points, 400 a
+    /// cell: within 5% of that in each, 2.7% measured; independent random points would miss
+    /// by 5% in a typical cell and by 15% in the worst), and each direction lies in the cell
+    /// it reports (but for rounding right on a border).
+    #[test]
+    fn sample_at_fills_every_marked_cell_evenly_and_stays_in_it() {
+        let map = ProjectionMap::build(64, 128, |d| d.x > 0.3 && d.z.abs() < 0.4).unwrap();
+        let m = map.marked.len();
+        let per_cell = 400;
+        let n = (m * per_cell) as u64;
+        let mut counts = vec![0u32; (64 * 128) as usize];
+        let mut elsewhere = 0;
+        for k in 0..n {
+            let [u, v] = crate::sequence::r2(7, 0, k);
+            let (d, cell) = map.sample_at(u, v);
+            assert!((d.length() - 1.0).abs() < 1e-5);
+            assert!(map.is_marked(cell));
+            counts[cell as usize] += 1;
+            elsewhere += (map.cell_of(d) != cell) as u32;
+        }
+        assert!(
+            elsewhere as f64 <= 1e-4 * n as f64,
+            "{elsewhere} of {n} off their cell"
+        );
+        for &c in &map.marked {
+            let got = counts[c as usize] as f64;
+            assert!(
+                (got / per_cell as f64 - 1.0).abs() < 0.05,
+                "cell {c}: {got} directions, {per_cell} expected"
+            );
+        }
+    }
+
     #[test]
     fn marks_cover_the_probed_region_grown_by_a_cell() {
         // A cap of directions: every direction in it lies in a marked cell, and the marked

@@ -284,9 +284,9 @@ pub fn run<W: Write>(
     let possible = scene.has_specular() && emitter.lights.iter().any(|l| !l.aim.is_empty());
     if possible {
         // Batch i + 1 is traced (by the pool) while this thread quantises and writes batch
-        // i, so that the pool is not idle while a batch is written.
-        // Allocated here, at full size: grown on a pool thread instead, the buffers came from
-        // that thread's malloc arena, and the peak RSS grew by 14 MiB on `sphere`.
+        // i, so that the pool is not idle while a batch is written. The buffers are allocated
+        // here at full size: grown on a pool thread, they came from that thread's malloc
+        // arena, and the peak RSS grew by 14 MiB on `sphere`.
         let batch = BATCH as usize;
         let mut records: Vec<Photon> = Vec::with_capacity(batch);
         let mut blocks = Blocks::with_capacity(batch);
