@@ -78,12 +78,15 @@ impl BoxRay {
             safe_inverse(direction.y),
             safe_inverse(direction.z),
         ];
-        let near = [0, 1, 2].map(|a| if inv[a] >= 0.0 { a } else { a + 3 });
+        // Min planes are rows 0 to 2, max planes 3 to 5: a ray going up an axis enters
+        // through the min plane, any other through the max plane. Branch-free (the signs
+        // are random).
+        let up = inv.map(|v| (v >= 0.0) as usize);
         BoxRay {
             origin: origin.to_array(),
             inv,
-            near,
-            far: near.map(|p| (p + 3) % 6),
+            near: [0, 1, 2].map(|a| a + 3 - 3 * up[a]),
+            far: [0, 1, 2].map(|a| a + 3 * up[a]),
             t_max,
         }
     }
