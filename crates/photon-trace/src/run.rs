@@ -1,5 +1,5 @@
 //! A run: trace a shard's photons in batches in parallel and stream them out in order, in memory
-//! bounded by the batch size whatever the photon count.
+//! bounded by two batches (one traced while the other is written) whatever the photon count.
 
 use std::io::Write;
 use std::ops::Range;
