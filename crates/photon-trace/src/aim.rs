@@ -215,6 +215,18 @@ impl Aim {
         Some((w, 1.0 / density))
     }
 
+    /// Asks for the memory [`Aim::sample_at`]`(u, v)` reads at random (the projection map's
+    /// cells, in two steps: see [`ProjectionMap::prefetch_at`]).
+    #[inline]
+    pub fn prefetch_at(&self, u: f64, v: f64, cell: bool) {
+        let f = MAP_FRACTION as f64;
+        if let Some(map) = &self.map
+            && u < f
+        {
+            map.prefetch_at(u / f, v, cell);
+        }
+    }
+
     fn cones_at(&self, u: f64, v: f64, total: f64) -> (Vec3, f64) {
         let (i, u) = if self.cones.len() == 1 {
             (0, u)

@@ -151,6 +151,8 @@ impl Emitter {
                 .iter()
                 .map(|p| R2::new(seed, p.light as u64))
                 .collect(),
+            ahead: self.sequence == Sequence::R2
+                && self.lights.iter().any(|p| p.aim.map().is_some()),
         }
     }
 
@@ -173,11 +175,32 @@ pub struct Emission<'a> {
     emitter: &'a Emitter,
     /// Each light's low-discrepancy sequence (the seed's shift).
     sequences: Vec<R2>,
+    /// Whether the emission reads memory at random that can be asked for ahead (a projection
+    /// map sampled by the low-discrepancy sequence).
+    ahead: bool,
 }
 
 impl Emission<'_> {
     /// Photon `k` (None when its light has nothing to aim at). With the random sequence,
     /// consumes the first draws of `rng` (photon `k`'s generator).
+    /// Asks for the memory the emission of later photons reads at random, in two steps (see
+    /// [`ProjectionMap::prefetch_at`]): photon `row_of`'s row lookup, and photon `cell_of`'s
+    /// cell, whose row lookup was asked for a photon or more before. Only the low-discrepancy
+    /// sequence is known ahead; a photon beyond the run asks for nothing.
+    #[inline]
+    pub fn prefetch(&self, row_of: u64, cell_of: u64) {
+        if !self.ahead {
+            return;
+        }
+        let e = self.emitter;
+        for (k, cell) in [(row_of, false), (cell_of, true)] {
+            if let Some(i) = e.lights.iter().position(|p| p.range.contains(&k)) {
+                let [u, v] = self.sequences[i].at(k);
+                e.lights[i].aim.prefetch_at(u, v, cell);
+            }
+        }
+    }
+
     #[inline]
     pub fn emit(&self, scene: &Scene, k: u64, rng: &mut PhotonRng) -> Option<EmittedPhoton> {
         let e = self.emitter;

@@ -150,6 +150,27 @@ impl ProjectionMap {
     /// inverse of the marginal and conditional distributions). Measure-preserving, and
     /// continuous inside every run of marked cells and across rows that mark the same
     /// columns, so a well-stratified point set stays well stratified.
+    /// Asks for what [`ProjectionMap::sample_at`]`(u, v)` reads, which is at random for
+    /// low-discrepancy points (consecutive photons land far apart): with `cell` false the row
+    /// lookup, with `cell` true, once that has arrived (a photon later), the cell. Each was a
+    /// cache miss that took a third of a photon's emission time on `ring`.
+    #[inline]
+    pub fn prefetch_at(&self, u: f64, v: f64, cell: bool) {
+        let m = self.marked.len();
+        let t = ((v * m as f64) as usize).min(m - 1);
+        if !cell {
+            photon_map::prefetch(&self.marked_row[t]);
+            return;
+        }
+        let row = self.marked_row[t] as usize;
+        let (a, b) = (
+            self.row_start[row] as usize,
+            self.row_start[row + 1] as usize,
+        );
+        let j = ((u * (b - a) as f64) as usize).min(b - a - 1);
+        photon_map::prefetch(&self.marked[a + j]);
+    }
+
     pub fn sample_at(&self, u: f64, v: f64) -> (Vec3, u32) {
         let m = self.marked.len();
         let t = v * m as f64;
@@ -236,6 +257,21 @@ mod tests {
                 (got / per_cell as f64 - 1.0).abs() < 0.05,
                 "cell {c}: {got} directions, {per_cell} expected"
             );
+        }
+    }
+
+    /// The prefetch reads the lookups `sample_at` reads, so it stays in bounds wherever
+    /// `sample_at` does, up to the square's edges.
+    #[test]
+    fn prefetch_stays_in_bounds_up_to_the_edges() {
+        let map = ProjectionMap::build(16, 32, |d| d.x > 0.9).unwrap();
+        let edge = 1.0 - f64::EPSILON;
+        for u in [0.0, 0.25, 0.5, edge] {
+            for v in [0.0, 0.3, 0.7, edge] {
+                map.prefetch_at(u, v, false);
+                map.prefetch_at(u, v, true);
+                assert!(map.is_marked(map.sample_at(u, v).1));
+            }
         }
     }
 

@@ -53,6 +53,9 @@ pub fn trace_range(
     let emission = emitter.seeded(seed);
     for j in local {
         let k = shard.global(j);
+        // Photons are traced one after another here: a photon's time is enough for either
+        // step of the next ones' prefetch.
+        emission.prefetch(shard.global(j + 2), shard.global(j + 1));
         counts.emitted += 1;
         let mut rng = PhotonRng::new(seed, k);
         let Some(e) = emission.emit(scene, k, &mut rng) else {
@@ -187,6 +190,9 @@ impl Blocks {
             .with_min_len(TASK as usize)
             .map(|i| {
                 let k = shard.global(range.start + i as u64);
+                // Emission alone is about as quick as a cache miss: ask further ahead.
+                let ahead = |n| shard.global(range.start + i as u64 + n);
+                emission.prefetch(ahead(8), ahead(4));
                 let mut rng = PhotonRng::new(seed, k);
                 let e = emission.emit(scene, k, &mut rng)?;
                 Some((e, rng))
