@@ -97,7 +97,14 @@ impl RaySpace {
                 Vec3A::splat(origin.y),
                 Vec3A::splat(origin.z),
             ],
-            shear: rows.map(|r| r.map(Vec3A::splat)),
+            // Written out: nested `map`s were left as calls in the AVX traversal.
+            shear: [0, 1, 2].map(|i| {
+                [
+                    Vec3A::splat(rows[i][0]),
+                    Vec3A::splat(rows[i][1]),
+                    Vec3A::splat(rows[i][2]),
+                ]
+            }),
             #[cfg(test)]
             axes: index,
         }
