@@ -215,15 +215,20 @@ impl Aim {
         Some((w, 1.0 / density))
     }
 
-    /// Asks for the memory [`Aim::sample_at`]`(u, v)` reads at random (the projection map's
-    /// cells, in two steps: see [`ProjectionMap::prefetch_at`]).
+    /// Asks for the memory [`Aim::sample_at`] reads at random for the point `bits` of the
+    /// square in 64-bit fixed point (the projection map's cells, in two steps: see
+    /// [`ProjectionMap::prefetch`]).
     #[inline]
-    pub fn prefetch_at(&self, u: f64, v: f64, cell: bool) {
-        let f = MAP_FRACTION as f64;
+    pub fn prefetch(&self, bits: [u64; 2], cell: bool) {
+        // MAP_FRACTION of 2^64, and 2^32 / MAP_FRACTION.
+        const F: u64 = (MAP_FRACTION as f64 * 18_446_744_073_709_551_616.0) as u64;
+        const INV_F: u64 = (4_294_967_296.0 / MAP_FRACTION as f64) as u64;
         if let Some(map) = &self.map
-            && u < f
+            && bits[0] < F
         {
-            map.prefetch_at(u / f, v, cell);
+            // u / MAP_FRACTION as a fraction of 2^32 (below it, as u < F).
+            let u = ((bits[0] >> 32) * INV_F) >> 32;
+            map.prefetch(u, bits[1], cell);
         }
     }
 

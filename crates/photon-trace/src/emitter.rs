@@ -184,7 +184,7 @@ impl Emission<'_> {
     /// Photon `k` (None when its light has nothing to aim at). With the random sequence,
     /// consumes the first draws of `rng` (photon `k`'s generator).
     /// Asks for the memory the emission of later photons reads at random, in two steps (see
-    /// [`ProjectionMap::prefetch_at`]): photon `row_of`'s row lookup, and photon `cell_of`'s
+    /// [`ProjectionMap::prefetch`]): photon `row_of`'s row lookup, and photon `cell_of`'s
     /// cell, whose row lookup was asked for a photon or more before. Only the low-discrepancy
     /// sequence is known ahead; a photon beyond the run asks for nothing.
     #[inline]
@@ -195,8 +195,7 @@ impl Emission<'_> {
         let e = self.emitter;
         for (k, cell) in [(row_of, false), (cell_of, true)] {
             if let Some(i) = e.lights.iter().position(|p| p.range.contains(&k)) {
-                let [u, v] = self.sequences[i].at(k);
-                e.lights[i].aim.prefetch_at(u, v, cell);
+                e.lights[i].aim.prefetch(self.sequences[i].bits(k), cell);
             }
         }
     }

@@ -154,21 +154,32 @@ impl ProjectionMap {
     /// low-discrepancy points (consecutive photons land far apart): with `cell` false the row
     /// lookup, with `cell` true, once that has arrived (a photon later), the cell. Each was a
     /// cache miss that took a third of a photon's emission time on `ring`.
+    ///
+    /// In fixed point, `u` and `v` as fractions of 2^32 and 2^64: a hint needs no float
+    /// conversions, and one rounded the other way asks for a neighbouring entry.
     #[inline]
-    pub fn prefetch_at(&self, u: f64, v: f64, cell: bool) {
-        let m = self.marked.len();
-        let t = ((v * m as f64) as usize).min(m - 1);
+    pub fn prefetch(&self, u: u64, v: u64, cell: bool) {
+        let scaled = |x: u64, n: usize, bits: u32| ((x as u128 * n as u128) >> bits) as usize;
+        let t = scaled(v, self.marked.len(), 64);
         if !cell {
-            photon_map::prefetch(&self.marked_row[t]);
+            if let Some(row) = self.marked_row.get(t) {
+                photon_map::prefetch(row);
+            }
             return;
         }
-        let row = self.marked_row[t] as usize;
+        let Some(&row) = self.marked_row.get(t) else {
+            return;
+        };
         let (a, b) = (
-            self.row_start[row] as usize,
-            self.row_start[row + 1] as usize,
+            self.row_start[row as usize],
+            self.row_start[row as usize + 1],
         );
-        let j = ((u * (b - a) as f64) as usize).min(b - a - 1);
-        photon_map::prefetch(&self.marked[a + j]);
+        if let Some(cell) = self
+            .marked
+            .get(a as usize + scaled(u, (b - a) as usize, 32))
+        {
+            photon_map::prefetch(cell);
+        }
     }
 
     pub fn sample_at(&self, u: f64, v: f64) -> (Vec3, u32) {
@@ -260,17 +271,20 @@ mod tests {
         }
     }
 
-    /// The prefetch reads the lookups `sample_at` reads, so it stays in bounds wherever
-    /// `sample_at` does, up to the square's edges.
+    /// Sampling and the prefetch stay in bounds up to the square's edges.
     #[test]
     fn prefetch_stays_in_bounds_up_to_the_edges() {
         let map = ProjectionMap::build(16, 32, |d| d.x > 0.9).unwrap();
         let edge = 1.0 - f64::EPSILON;
         for u in [0.0, 0.25, 0.5, edge] {
             for v in [0.0, 0.3, 0.7, edge] {
-                map.prefetch_at(u, v, false);
-                map.prefetch_at(u, v, true);
                 assert!(map.is_marked(map.sample_at(u, v).1));
+            }
+        }
+        for u in [0, 1 << 31, u32::MAX as u64] {
+            for v in [0, 1 << 63, u64::MAX] {
+                map.prefetch(u, v, false);
+                map.prefetch(u, v, true);
             }
         }
     }

@@ -86,10 +86,14 @@ impl R2 {
     /// The two uniform numbers of photon `k`.
     #[inline]
     pub fn at(&self, k: u64) -> [f64; 2] {
-        [0, 1].map(|d| {
-            let bits = self.shift[d].wrapping_add(k.wrapping_mul(R2_STEP[d]));
-            (bits >> 11) as f64 * (1.0 / (1u64 << 53) as f64)
-        })
+        self.bits(k)
+            .map(|bits| (bits >> 11) as f64 * (1.0 / (1u64 << 53) as f64))
+    }
+
+    /// Photon `k`'s point in 64-bit fixed point: [`R2::at`] is its top 53 bits.
+    #[inline]
+    pub fn bits(&self, k: u64) -> [u64; 2] {
+        [0, 1].map(|d| self.shift[d].wrapping_add(k.wrapping_mul(R2_STEP[d])))
     }
 }
 
