@@ -71,7 +71,7 @@ pub fn normalising_scale(m: f32) -> f32 {
 /// A ray in BVH coordinates (world times `scale`) for hits in (0, t_max): the watertight
 /// test's frame and the box test's ray. Negative zeros in the direction are made positive
 /// (-0 + 0 = +0), so that both tests take one sign for each axis.
-#[inline(always)]
+#[inline]
 fn prepare(ray: &Ray, scale: f32) -> (RaySpace, BoxRay) {
     let origin = Vec3A::from(ray.origin) * scale;
     let direction = Vec3A::from(ray.direction) + Vec3A::ZERO;
@@ -84,74 +84,22 @@ fn prepare(ray: &Ray, scale: f32) -> (RaySpace, BoxRay) {
 /// The watertight test's lower bound on t: hits at t = 0 (on the origin) are not taken.
 const T_MIN: f32 = f32::MIN_POSITIVE;
 
-/// Whether the node test may take AVX's 256-bit lanes (std caches the check). The traversal
-/// is the same either way, bit for bit, so the same hits and the same photon maps come out on
-/// any x86_64 machine.
-#[cfg(target_arch = "x86_64")]
+/// Closest hit: (index in `triangles`, t in world units), with `triangles` in the BVH's
+/// primitive order and coordinates times `scale`. No hit record: the benchmarks' baseline.
 #[inline]
-fn avx() -> bool {
-    std::arch::is_x86_feature_detected!("avx")
-}
-
-/// Defines `pub fn $name(...)`, which runs `$body::<AVX>` compiled for AVX where the CPU has
-/// it and for the x86_64 baseline elsewhere: the whole traversal (node tests, triangle tests,
-/// the caller's closure) is then compiled for the one instruction set.
-macro_rules! dispatched {
-    ($(#[$doc:meta])* $name:ident, $avx:ident, $body:ident, $ret:ty) => {
-        $(#[$doc])*
-        #[inline]
-        pub fn $name(tree: &Bvh8, triangles: &[Packed], scale: f32, ray: &Ray) -> $ret {
-            #[cfg(target_arch = "x86_64")]
-            if avx() {
-                // SAFETY: the CPU has AVX.
-                return unsafe { $avx(tree, triangles, scale, ray) };
-            }
-            $body::<false>(tree, triangles, scale, ray)
-        }
-
-        #[cfg(target_arch = "x86_64")]
-        #[target_feature(enable = "avx")]
-        unsafe fn $avx(tree: &Bvh8, triangles: &[Packed], scale: f32, ray: &Ray) -> $ret {
-            $body::<true>(tree, triangles, scale, ray)
-        }
-    };
-}
-
-dispatched!(
-    /// Closest hit: (index in `triangles`, t in world units), with `triangles` in the BVH's
-    /// primitive order and coordinates times `scale`. No hit record: the benchmarks' baseline.
-    closest,
-    closest_avx,
-    closest_with,
-    Option<(u32, f32)>
-);
-
-#[inline(always)]
-fn closest_with<const AVX: bool>(
-    tree: &Bvh8,
-    triangles: &[Packed],
-    scale: f32,
-    ray: &Ray,
-) -> Option<(u32, f32)> {
+pub fn closest(tree: &Bvh8, triangles: &[Packed], scale: f32, ray: &Ray) -> Option<(u32, f32)> {
     let (space, r) = prepare(ray, scale);
-    tree.closest::<AVX, _>(&r, |id, t_max| {
+    tree.closest(&r, |id, t_max| {
         intersect_soa(&space, &triangles[id as usize].tri, T_MIN, t_max).map(|h| (h.t, ()))
     })
     .map(|(id, t, ())| (id, t / scale))
 }
 
-dispatched!(
-    /// Whether anything is hit in (0, t_max).
-    any,
-    any_avx,
-    any_with,
-    bool
-);
-
-#[inline(always)]
-fn any_with<const AVX: bool>(tree: &Bvh8, triangles: &[Packed], scale: f32, ray: &Ray) -> bool {
+/// Whether anything is hit in (0, t_max).
+#[inline]
+pub fn any(tree: &Bvh8, triangles: &[Packed], scale: f32, ray: &Ray) -> bool {
     let (space, r) = prepare(ray, scale);
-    tree.any::<AVX>(&r, |id, t_max| {
+    tree.any(&r, |id, t_max| {
         intersect_soa(&space, &triangles[id as usize].tri, T_MIN, t_max).map(|h| h.t)
     })
 }
@@ -164,92 +112,20 @@ pub struct Barycentric {
     pub v: f32,
 }
 
-dispatched!(
-    /// Closest hit with its barycentrics: (index in `triangles`, t in world units,
-    /// barycentrics). The weights come from the same watertight test that found the hit, so
-    /// the triangle hit is not intersected a second time.
-    closest_uv,
-    closest_uv_avx,
-    closest_uv_with,
-    Option<(u32, f32, Barycentric)>
-);
-
-#[inline(always)]
-fn closest_uv_with<const AVX: bool>(
+/// Closest hit with its barycentrics: (index in `triangles`, t in world units, barycentrics).
+/// The weights come from the same watertight test that found the hit, so the triangle hit is
+/// not intersected a second time.
+#[inline]
+pub fn closest_uv(
     tree: &Bvh8,
     triangles: &[Packed],
     scale: f32,
     ray: &Ray,
 ) -> Option<(u32, f32, Barycentric)> {
     let (space, r) = prepare(ray, scale);
-    tree.closest::<AVX, _>(&r, |id, t_max| {
+    tree.closest(&r, |id, t_max| {
         intersect_soa(&space, &triangles[id as usize].tri, T_MIN, t_max)
             .map(|h| (h.t, Barycentric { u: h.u, v: h.v }))
     })
     .map(|(id, t, b)| (id, t / scale, b))
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-    use crate::TriangleDesc;
-    use crate::geometry::Geometry;
-    use glam::Vec3;
-
-    /// The traversal compiled for AVX and the one for the x86_64 baseline find the same hits,
-    /// bit for bit, on a cloud of small triangles (many boxes overlap, many rays end in
-    /// leaves), with closest, closest with barycentrics and any-hit queries.
-    #[test]
-    fn avx_and_baseline_traversals_agree_bit_for_bit() {
-        let mut state = 0x2545_f491_4f6c_dd1du64;
-        let mut next = move || {
-            state = state
-                .wrapping_mul(6364136223846793005)
-                .wrapping_add(1442695040888963407);
-            ((state >> 40) as f32 / (1u64 << 24) as f32) * 2.0 - 1.0
-        };
-        let mut point = || Vec3::new(next(), next(), next());
-        let triangles: Vec<TriangleDesc> = (0..3000)
-            .map(|_| {
-                let c = point() * 5.0;
-                TriangleDesc {
-                    positions: [c + point() * 0.4, c + point() * 0.4, c + point() * 0.4],
-                    normals: None,
-                    colors: None,
-                    material: 0,
-                    object: 0,
-                }
-            })
-            .collect();
-        let ids: Vec<u32> = (0..triangles.len() as u32).collect();
-        let g = Geometry::build(&triangles, &ids, &[]).unwrap().unwrap();
-        let (tree, tris, scale) = (&g.tree, &g.triangles, g.scale);
-        let mut hits = 0;
-        for i in 0..20_000 {
-            let origin = point() * 8.0;
-            let target = point() * 3.0;
-            let mut ray = Ray::new(origin, (target - origin).normalize());
-            if i % 3 == 0 {
-                ray.t_max = 6.0;
-            }
-            let base = closest_with::<false>(tree, tris, scale, &ray);
-            hits += base.is_some() as u32;
-            assert_eq!(
-                base.map(|(id, t)| (id, t.to_bits())),
-                closest(tree, tris, scale, &ray).map(|(id, t)| (id, t.to_bits()))
-            );
-            let bits = |h: Option<(u32, f32, Barycentric)>| {
-                h.map(|(id, t, b)| (id, t.to_bits(), b.u.to_bits(), b.v.to_bits()))
-            };
-            assert_eq!(
-                bits(closest_uv_with::<false>(tree, tris, scale, &ray)),
-                bits(closest_uv(tree, tris, scale, &ray))
-            );
-            assert_eq!(
-                any_with::<false>(tree, tris, scale, &ray),
-                any(tree, tris, scale, &ray)
-            );
-        }
-        assert!(hits > 5000, "{hits} of 20000 rays hit");
-    }
 }

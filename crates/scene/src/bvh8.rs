@@ -174,12 +174,8 @@ impl Bvh8 {
     /// Closest hit with `t` in (0, `ray.t_max`): `intersect(primitive, t_max)` returns the
     /// primitive's hit distance, when it is at most `t_max`, with what the caller keeps of the
     /// hit. Of equal distances the lowest primitive index wins.
-    ///
-    /// `AVX` tests a node's eight boxes in one 256-bit pass instead of two 128-bit ones (the
-    /// same operations lane by lane, so the same hits); it may only be true where the CPU has
-    /// AVX, in code compiled for it (see `bvh::closest`).
     #[inline(always)]
-    pub fn closest<const AVX: bool, T: Copy + Default>(
+    pub fn closest<T: Copy + Default>(
         &self,
         ray: &BoxRay,
         mut intersect: impl FnMut(u32, f32) -> Option<(f32, T)>,
@@ -203,7 +199,7 @@ impl Bvh8 {
                 }
             } else {
                 let node = &self.nodes[entry as usize];
-                let (mask, tnear) = hits::<AVX>(node, ray, best.1);
+                let (mask, tnear) = hits(node, ray, best.1);
                 if mask.is_power_of_two() {
                     // One child hit, within the closest hit (the test's t_max): descend
                     // without a round trip through the stack.
@@ -226,14 +222,9 @@ impl Bvh8 {
     }
 
     /// Whether any primitive is hit with `t` in (0, `ray.t_max`): `intersect(primitive, t_max)`
-    /// returns its hit distance when it is at most `t_max`. Stops at the first. `AVX` as in
-    /// [`Bvh8::closest`].
+    /// returns its hit distance when it is at most `t_max`. Stops at the first.
     #[inline(always)]
-    pub fn any<const AVX: bool>(
-        &self,
-        ray: &BoxRay,
-        mut intersect: impl FnMut(u32, f32) -> Option<f32>,
-    ) -> bool {
+    pub fn any(&self, ray: &BoxRay, mut intersect: impl FnMut(u32, f32) -> Option<f32>) -> bool {
         let mut stack = Stack::new();
         if self.nodes.is_empty() {
             return false;
@@ -249,7 +240,7 @@ impl Bvh8 {
                 }
             } else {
                 let node = &self.nodes[entry as usize];
-                let (mask, tnear) = hits::<AVX>(node, ray, ray.t_max);
+                let (mask, tnear) = hits(node, ray, ray.t_max);
                 if mask.is_power_of_two() {
                     entry = node.entries[mask.trailing_zeros() as usize & (WIDTH - 1)];
                     continue;
@@ -327,13 +318,9 @@ impl Stack {
 /// The lanes whose box the ray enters before leaving it within [0, `t_max`], and the entry
 /// distances.
 #[inline(always)]
-fn hits<const AVX: bool>(node: &Node, ray: &BoxRay, t_max: f32) -> (u32, [f32; WIDTH]) {
+fn hits(node: &Node, ray: &BoxRay, t_max: f32) -> (u32, [f32; WIDTH]) {
     #[cfg(target_arch = "x86_64")]
     {
-        if AVX {
-            // SAFETY: `AVX` is only true where the CPU has AVX (see `Bvh8::closest`).
-            return unsafe { hits_avx(node, ray, t_max) };
-        }
         hits_sse(node, ray, t_max)
     }
     #[cfg(not(target_arch = "x86_64"))]
@@ -387,46 +374,6 @@ fn hits_sse(node: &Node, ray: &BoxRay, t_max: f32) -> (u32, [f32; WIDTH]) {
     }
 }
 
-/// [`hits_sse`] in one pass over the eight lanes: the same subtraction, multiplication,
-/// maximum, minimum and comparison per lane, so the same distances and mask.
-///
-/// Not a `#[target_feature]` function itself, which could not be `inline(always)` and was then
-/// called, not inlined, per node: it is inlined into the traversal, which `bvh` compiles for AVX
-/// (where the intrinsics are inlined in turn).
-///
-/// # Safety
-/// Only on a CPU with AVX.
-#[cfg(target_arch = "x86_64")]
-#[inline(always)]
-unsafe fn hits_avx(node: &Node, ray: &BoxRay, t_max: f32) -> (u32, [f32; WIDTH]) {
-    use std::arch::x86_64::*;
-    // SAFETY: the caller's CPU has AVX; every load reads one plane row of 8 floats, 32-byte
-    // aligned (the node is 64-byte aligned and its rows are 32 bytes).
-    unsafe {
-        let o = ray.origin.map(|v| _mm256_set1_ps(v));
-        let inv = ray.inv.map(|v| _mm256_set1_ps(v));
-        let slab = |a: usize, p: usize| {
-            _mm256_mul_ps(
-                _mm256_sub_ps(_mm256_load_ps(node.planes[p].as_ptr()), o[a]),
-                inv[a],
-            )
-        };
-        let t0 = _mm256_max_ps(
-            _mm256_max_ps(slab(0, ray.near[0]), slab(1, ray.near[1])),
-            _mm256_max_ps(slab(2, ray.near[2]), _mm256_setzero_ps()),
-        );
-        let t1 = _mm256_min_ps(
-            _mm256_min_ps(slab(0, ray.far[0]), slab(1, ray.far[1])),
-            _mm256_min_ps(slab(2, ray.far[2]), _mm256_set1_ps(t_max)),
-        );
-        let mut tnear = [0.0f32; WIDTH];
-        _mm256_storeu_ps(tnear.as_mut_ptr(), t0);
-        // Ordered and quiet, as SSE's cmpleps: a NaN distance is no hit.
-        let mask = _mm256_movemask_ps(_mm256_cmp_ps::<_CMP_LE_OQ>(t0, t1)) as u32;
-        (mask, tnear)
-    }
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -464,7 +411,7 @@ mod tests {
         let (tree, order, boxes) = row(n);
         let ray = BoxRay::new(Vec3A::new(-1.0, 0.5, 0.5), Vec3A::X, f32::INFINITY);
         let mut seen = vec![false; n];
-        let hit = tree.closest::<false, _>(&ray, |id, t_max| {
+        let hit = tree.closest(&ray, |id, t_max| {
             seen[id as usize] = true;
             let t = boxes[order[id as usize] as usize].min.x + 1.0;
             (t <= t_max).then_some((t, ()))
@@ -474,13 +421,10 @@ mod tests {
         assert_eq!(t, 1.0);
         // Nearest first: far leaves are culled once the first box is hit.
         assert!(seen.iter().filter(|&&s| s).count() < n / 4);
-        assert!(tree.any::<false>(&ray, |_, _| Some(0.5)));
+        assert!(tree.any(&ray, |_, _| Some(0.5)));
         let away = BoxRay::new(Vec3A::new(-1.0, 0.5, 0.5), -Vec3A::X, f32::INFINITY);
-        assert!(!tree.any::<false>(&away, |_, _| Some(0.5)));
-        assert!(
-            tree.closest::<false, _>(&away, |_, _| Some((0.5, ())))
-                .is_none()
-        );
+        assert!(!tree.any(&away, |_, _| Some(0.5)));
+        assert!(tree.closest(&away, |_, _| Some((0.5, ()))).is_none());
     }
 
     /// Of primitives hit at exactly the same distance the lowest index wins, whatever order
@@ -498,77 +442,12 @@ mod tests {
         for dir in [Vec3A::X, -Vec3A::X, Vec3A::Y, -Vec3A::Z] {
             let ray = BoxRay::new(Vec3A::splat(0.5) - 2.0 * dir, dir, f32::INFINITY);
             let mut tested = 0;
-            let hit = tree.closest::<false, _>(&ray, |_, t_max| {
+            let hit = tree.closest(&ray, |_, t_max| {
                 tested += 1;
                 (1.5 <= t_max).then_some((1.5, ()))
             });
             assert_eq!(hit.map(|h| (h.0, h.1)), Some((0, 1.5)));
             assert_eq!(tested, 100);
         }
-    }
-
-    /// The AVX node test gives the SSE one's distances and mask bit for bit (so the same
-    /// traversal and the same hits): random boxes, empty lanes, rays from inside and outside,
-    /// directions along the axes and near them (the clamped inverse), and t_max of 0.
-    #[cfg(target_arch = "x86_64")]
-    #[test]
-    fn avx_node_test_matches_sse_bit_for_bit() {
-        if !std::arch::is_x86_feature_detected!("avx") {
-            return;
-        }
-        let mut state = 0x9e37_79b9_7f4a_7c15u64;
-        let mut next = move || {
-            state = state
-                .wrapping_mul(6364136223846793005)
-                .wrapping_add(1442695040888963407);
-            ((state >> 40) as f32 / (1u64 << 24) as f32) * 2.0 - 1.0
-        };
-        let mut compared = 0;
-        for round in 0..20_000 {
-            let mut node = Node {
-                planes: [[0.0; WIDTH]; 6],
-                entries: [0; WIDTH],
-            };
-            for lane in 0..WIDTH {
-                for a in 0..3 {
-                    let (x, y) = (next() * 4.0, next() * 4.0);
-                    node.planes[a][lane] = x.min(y);
-                    node.planes[a + 3][lane] = x.max(y);
-                }
-                if lane == round % WIDTH {
-                    // An empty lane, as `from_cwbvh` leaves them.
-                    for a in 0..3 {
-                        node.planes[a][lane] = f32::INFINITY;
-                        node.planes[a + 3][lane] = f32::NEG_INFINITY;
-                    }
-                }
-            }
-            let o = Vec3A::new(next(), next(), next()) * 6.0;
-            // Mostly towards the boxes, so that many lanes are hit.
-            let mut d = Vec3A::new(next(), next(), next()) * 3.0 - o;
-            match round % 5 {
-                0 => d.x = 0.0,
-                1 => d.y = f32::EPSILON * 0.5,
-                2 => d = Vec3A::Z,
-                _ => {}
-            }
-            let d = d.normalize_or(Vec3A::X) + Vec3A::ZERO;
-            let t_max = if round % 7 == 0 {
-                0.0
-            } else {
-                next().abs() * 20.0
-            };
-            let ray = BoxRay::new(o, d, t_max);
-            let sse = hits_sse(&node, &ray, t_max);
-            // SAFETY: the CPU has AVX (checked above).
-            let avx = unsafe { hits_avx(&node, &ray, t_max) };
-            assert_eq!(sse.0, avx.0, "masks differ for {o} {d}");
-            for lane in 0..WIDTH {
-                assert_eq!(sse.1[lane].to_bits(), avx.1[lane].to_bits());
-            }
-            compared += sse.0.count_ones();
-        }
-        // Enough boxes were hit for the distances to be compared.
-        assert!(compared > 10_000, "{compared}");
     }
 }
