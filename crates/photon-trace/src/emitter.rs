@@ -181,8 +181,6 @@ pub struct Emission<'a> {
 }
 
 impl Emission<'_> {
-    /// Photon `k` (None when its light has nothing to aim at). With the random sequence,
-    /// consumes the first draws of `rng` (photon `k`'s generator).
     /// Asks for the memory the emission of later photons reads at random, in two steps (see
     /// [`ProjectionMap::prefetch`]): photon `row_of`'s row lookup, and photon `cell_of`'s
     /// cell, whose row lookup was asked for a photon or more before. Only the low-discrepancy
@@ -200,6 +198,8 @@ impl Emission<'_> {
         }
     }
 
+    /// Photon `k` (None when its light has nothing to aim at). With the random sequence,
+    /// consumes the first draws of `rng` (photon `k`'s generator).
     #[inline]
     pub fn emit(&self, scene: &Scene, k: u64, rng: &mut PhotonRng) -> Option<EmittedPhoton> {
         let e = self.emitter;

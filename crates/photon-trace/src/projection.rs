@@ -144,12 +144,6 @@ impl ProjectionMap {
         (cell_direction(self.rows, self.cols, cell, u, v), cell)
     }
 
-    /// A direction uniform over the marked cells, and its cell, from a point of the unit
-    /// square: `v` chooses the row by the rows' shares of the marked cells and the height
-    /// inside it, `u` the cell among the row's marked cells and the angle inside it (the
-    /// inverse of the marginal and conditional distributions). Measure-preserving, and
-    /// continuous inside every run of marked cells and across rows that mark the same
-    /// columns, so a well-stratified point set stays well stratified.
     /// Asks for what [`ProjectionMap::sample_at`]`(u, v)` reads, which is at random for
     /// low-discrepancy points (consecutive photons land far apart): with `cell` false the row
     /// lookup, with `cell` true, once that has arrived (a photon later), the cell. Each was a
@@ -182,6 +176,12 @@ impl ProjectionMap {
         }
     }
 
+    /// A direction uniform over the marked cells, and its cell, from a point of the unit
+    /// square: `v` chooses the row by the rows' shares of the marked cells and the height
+    /// inside it, `u` the cell among the row's marked cells and the angle inside it (the
+    /// inverse of the marginal and conditional distributions). Measure-preserving, and
+    /// continuous inside every run of marked cells and across rows that mark the same
+    /// columns, so a well-stratified point set stays well stratified.
     pub fn sample_at(&self, u: f64, v: f64) -> (Vec3, u32) {
         let m = self.marked.len();
         let t = v * m as f64;

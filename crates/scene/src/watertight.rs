@@ -97,7 +97,7 @@ impl RaySpace {
                 Vec3A::splat(origin.y),
                 Vec3A::splat(origin.z),
             ],
-            // Written out: nested `map`s were left as calls in the AVX traversal.
+            // Written out: the nested `map`s were once left as calls, not inlined.
             shear: [0, 1, 2].map(|i| {
                 [
                     Vec3A::splat(rows[i][0]),
