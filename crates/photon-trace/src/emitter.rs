@@ -14,7 +14,7 @@
 use std::ops::Range;
 
 use glam::Vec3;
-use scene::{Light, LightKind, Ray, Scene};
+use scene::{Light, LightKind, Material, Ray, Scene};
 
 use crate::aim::Aim;
 use crate::cone::{Bounds, Cone};
@@ -120,8 +120,8 @@ impl Emitter {
                         aim.contains(d)
                             && light.radiant_intensity(d).max_element() > 0.0
                             && scene
-                                .intersect_uncoloured(&Ray::new(light.position, d))
-                                .is_some_and(|h| scene.material(&h).is_specular())
+                                .material_seen(&Ray::new(light.position, d))
+                                .is_some_and(Material::is_specular)
                     });
                     aim.with_map(map);
                 }

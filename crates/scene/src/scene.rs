@@ -269,6 +269,15 @@ impl Scene {
         bvh::closest(&g.tree, &g.triangles, g.scale, ray)
     }
 
+    /// The material of the closest hit with t in (0, ray.t_max), without the hit record:
+    /// what a probe of what the light sees needs.
+    #[inline]
+    pub fn material_seen(&self, ray: &Ray) -> Option<&Material> {
+        let g = &self.geometry;
+        let (id, _) = bvh::closest(&g.tree, &g.triangles, g.scale, ray)?;
+        Some(&self.materials[g.triangles[id as usize].material as usize])
+    }
+
     /// The triangles' world positions, in the scene's internal (BVH) order.
     pub fn triangle_positions(&self) -> impl Iterator<Item = [Vec3; 3]> + '_ {
         let unscale = self.geometry.unscale;
