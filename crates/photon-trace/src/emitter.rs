@@ -14,7 +14,7 @@
 use std::ops::Range;
 
 use glam::Vec3;
-use scene::{Light, LightKind, Material, Ray, Scene};
+use scene::{Light, LightBuffer, LightKind, Material, Ray, Scene};
 
 use crate::aim::Aim;
 use crate::cone::{Bounds, Cone};
@@ -34,6 +34,8 @@ pub struct LightPlan {
     position: Vec3,
     /// `P / n_light`.
     scale: f64,
+    /// The first hits of its photons (None when it emits none).
+    buffer: Option<LightBuffer>,
 }
 
 /// The whole run's emission plan (identical in every shard).
@@ -64,6 +66,19 @@ pub enum Aiming {
     /// Mostly through the cells of a projection map, mixed with the cones.
     #[default]
     Projected,
+}
+
+/// A cone (axis, cosine of the half-angle) holding all of `cones`; None without cones.
+fn bounding_cone(cones: &[Cone]) -> Option<(Vec3, f64)> {
+    let axis = cones
+        .iter()
+        .fold(glam::DVec3::ZERO, |a, c| a + c.axis())
+        .try_normalize()?;
+    let half = cones
+        .iter()
+        .map(|c| axis.dot(c.axis()).clamp(-1.0, 1.0).acos() + c.cos_max().clamp(-1.0, 1.0).acos())
+        .fold(0.0f64, f64::max);
+    (half < std::f64::consts::PI).then(|| (axis.as_vec3(), half.cos()))
 }
 
 /// Projection map resolution (rows x 2 rows equal-area cells, about 0.5 degrees).
@@ -125,6 +140,17 @@ impl Emitter {
                     });
                     aim.with_map(map);
                 }
+                let buffer =
+                    bounding_cone(aim.cones())
+                        .filter(|_| n > 0)
+                        .and_then(|(axis, cos)| {
+                            scene.light_buffer(
+                                light.position,
+                                axis,
+                                cos,
+                                scene::light_buffer::RESOLUTION,
+                            )
+                        });
                 LightPlan {
                     light: i,
                     name: light.name.clone(),
@@ -132,6 +158,7 @@ impl Emitter {
                     aim,
                     position: light.position,
                     scale: if n == 0 { 0.0 } else { total as f64 / n as f64 },
+                    buffer,
                 }
             })
             .collect();
@@ -140,6 +167,14 @@ impl Emitter {
             lights,
             sequence,
         }
+    }
+
+    /// The light buffer of light `light` (its index in `Scene::lights`), where it emits.
+    pub fn light_buffer(&self, light: usize) -> Option<&LightBuffer> {
+        self.lights
+            .iter()
+            .find(|p| p.light == light)
+            .and_then(|p| p.buffer.as_ref())
     }
 
     /// The emission of the run of `seed`: what depends on the seed alone, computed once.

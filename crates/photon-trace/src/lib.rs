@@ -51,4 +51,6 @@ pub use run::{Options, run, trace_batch, trace_range};
 pub use sequence::Sequence;
 pub use shard::Shard;
 pub use stats::{Counts, TraceStats};
-pub use trace::{Caustic, Fate, MAX_BOUNCES, trace_photon, trace_photon_observed};
+pub use trace::{
+    Caustic, Fate, MAX_BOUNCES, trace_photon, trace_photon_from, trace_photon_observed,
+};

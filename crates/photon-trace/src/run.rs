@@ -15,7 +15,7 @@ use crate::rng::PhotonRng;
 use crate::sequence::Sequence;
 use crate::shard::Shard;
 use crate::stats::{Counts, LightStats, TraceStats};
-use crate::trace::{Caustic, Fate, trace_photon};
+use crate::trace::{Caustic, Fate, trace_photon_from};
 
 /// Photons per batch: traced in parallel, then written before the next batch starts.
 pub const BATCH: u64 = 1 << 16;
@@ -62,10 +62,17 @@ pub fn trace_range(
             counts.absorbed += 1;
             continue;
         };
-        let fate = trace_photon(scene, e.origin, e.direction, e.power, &mut rng);
+        let fate = trace_emitted(scene, emitter, &e, &mut rng);
         tally(&mut counts, fate, out);
     }
     counts
+}
+
+/// Traces an emitted photon, its first hit through its light's buffer where it has one.
+#[inline]
+fn trace_emitted(scene: &Scene, emitter: &Emitter, e: &EmittedPhoton, rng: &mut PhotonRng) -> Fate {
+    let buffer = emitter.light_buffer(e.light);
+    trace_photon_from(scene, buffer, e.origin, e.direction, e.power, rng)
 }
 
 /// Triangles from which a scene's photons are traced in [`coherent`] order: about 1 MiB of
@@ -224,10 +231,7 @@ impl Blocks {
                     unreachable!("only emitted photons are ordered")
                 };
                 let mut rng = rng.clone();
-                (
-                    i,
-                    trace_photon(scene, e.origin, e.direction, e.power, &mut rng),
-                )
+                (i, trace_emitted(scene, emitter, e, &mut rng))
             })
             .collect_into_vec(&mut self.traced);
         // Photons their light does not emit (no aimed region) count as absorbed.

@@ -2,7 +2,7 @@
 //! non-specular surface (the caustic map holds L S+ D paths only).
 
 use glam::Vec3;
-use scene::{MediumStack, Ray, Scattering, Scene, specular};
+use scene::{LightBuffer, MediumStack, Ray, Scattering, Scene, specular};
 
 use crate::rng::PhotonRng;
 
@@ -59,12 +59,38 @@ pub fn trace_photon(
     power: Vec3,
     rng: &mut PhotonRng,
 ) -> Fate {
-    trace_photon_observed(scene, origin, direction, power, rng, &mut |_| {})
+    traced(scene, None, origin, direction, power, rng, &mut |_| {})
+}
+
+/// [`trace_photon`] for a photon of the light `buffer` was built for: its first hit is found
+/// through the buffer (the same hit, without the BVH).
+pub fn trace_photon_from(
+    scene: &Scene,
+    buffer: Option<&LightBuffer>,
+    origin: Vec3,
+    direction: Vec3,
+    power: Vec3,
+    rng: &mut PhotonRng,
+) -> Fate {
+    traced(scene, buffer, origin, direction, power, rng, &mut |_| {})
 }
 
 /// [`trace_photon`], telling `on_ray` every ray it casts (the benchmark replays them).
 pub fn trace_photon_observed(
     scene: &Scene,
+    origin: Vec3,
+    direction: Vec3,
+    power: Vec3,
+    rng: &mut PhotonRng,
+    on_ray: &mut impl FnMut(&Ray),
+) -> Fate {
+    traced(scene, None, origin, direction, power, rng, on_ray)
+}
+
+#[inline(always)]
+fn traced(
+    scene: &Scene,
+    mut buffer: Option<&LightBuffer>,
     origin: Vec3,
     direction: Vec3,
     power: Vec3,
@@ -81,7 +107,11 @@ pub fn trace_photon_observed(
     let mut specular_bounces = 0u32;
     for _ in 0..MAX_BOUNCES {
         on_ray(&ray);
-        let Some(hit) = scene.intersect_uncoloured(&ray) else {
+        let hit = match buffer.take() {
+            Some(b) => scene.intersect_uncoloured_from(b, &ray),
+            None => scene.intersect_uncoloured(&ray),
+        };
+        let Some(hit) = hit else {
             return Fate::Escaped;
         };
         // Beer's law over the distance travelled inside the current medium, per channel.

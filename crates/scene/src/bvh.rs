@@ -81,8 +81,17 @@ fn prepare(ray: &Ray, scale: f32) -> (RaySpace, BoxRay) {
     )
 }
 
+/// The watertight test's frame of [`prepare`] alone.
+#[inline]
+pub(crate) fn ray_space(ray: &Ray, scale: f32) -> RaySpace {
+    RaySpace::new(
+        Vec3A::from(ray.origin) * scale,
+        Vec3A::from(ray.direction) + Vec3A::ZERO,
+    )
+}
+
 /// The watertight test's lower bound on t: hits at t = 0 (on the origin) are not taken.
-const T_MIN: f32 = f32::MIN_POSITIVE;
+pub(crate) const T_MIN: f32 = f32::MIN_POSITIVE;
 
 /// Closest hit: (index in `triangles`, t in world units), with `triangles` in the BVH's
 /// primitive order and coordinates times `scale`. No hit record: the benchmarks' baseline.

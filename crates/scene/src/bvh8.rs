@@ -144,7 +144,10 @@ impl Bvh8 {
                 [f32::NEG_INFINITY; WIDTH],
                 [f32::NEG_INFINITY; WIDTH],
             ],
-            entries: [0; WIDTH],
+            // Empty lanes are empty leaves: a ray with a NaN in it passes every slab test (the
+            // SSE min and max drop NaN operands), and an entry 0 there would be the root again,
+            // pushed without end past the unchecked stack.
+            entries: [LEAF; WIDTH],
         });
         let node = bvh.nodes[index];
         let mut total = Aabb::empty();

@@ -6,7 +6,7 @@ use glam::{Vec2, Vec3};
 
 use crate::geometry::{self, Geometry, Rejected, TriangleDesc};
 use crate::texture::Texture;
-use crate::{Camera, Light, Material, Ray, SceneError, bvh, offset};
+use crate::{Camera, Light, LightBuffer, Material, Ray, SceneError, bvh, offset};
 
 /// A ray's closest intersection.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -258,6 +258,42 @@ impl Scene {
     pub fn intersect_uncoloured(&self, ray: &Ray) -> Option<Hit> {
         let g = &self.geometry;
         let (id, t, b) = bvh::closest_uv(&g.tree, &g.triangles, g.scale, ray)?;
+        Some(self.hit_record(id, t, b, false))
+    }
+
+    /// The light buffer of a light at `position` over the cone around `axis` of half-angle
+    /// cosine `cos_half_angle` (see [`LightBuffer`]), `resolution` cells along each edge of
+    /// its grid; None for a cone wider than [`crate::light_buffer::MIN_COS`] allows.
+    pub fn light_buffer(
+        &self,
+        position: Vec3,
+        axis: Vec3,
+        cos_half_angle: f64,
+        resolution: u32,
+    ) -> Option<LightBuffer> {
+        let g = &self.geometry;
+        LightBuffer::build(
+            position,
+            axis,
+            cos_half_angle,
+            &g.triangles,
+            g.scale,
+            resolution,
+        )
+    }
+
+    /// [`Scene::intersect_uncoloured`] through `buffer` when the ray leaves the buffer's light
+    /// (the same hit, found without the BVH), else through the BVH.
+    #[inline]
+    pub fn intersect_uncoloured_from(&self, buffer: &LightBuffer, ray: &Ray) -> Option<Hit> {
+        if ray.origin != buffer.origin() {
+            return self.intersect_uncoloured(ray);
+        }
+        let g = &self.geometry;
+        let Some(found) = buffer.closest(&g.triangles, g.scale, ray) else {
+            return self.intersect_uncoloured(ray);
+        };
+        let (id, t, b) = found?;
         Some(self.hit_record(id, t, b, false))
     }
 

@@ -484,3 +484,28 @@ fn canonical_sphere_scaled_by_a_node_transform_gives_the_same_hits() {
         assert!(same > 3000, "{same}");
     }
 }
+
+/// Rays with NaN or infinite components miss (they pass every slab test of the SIMD node test,
+/// so the traversal must not take an empty lane for a node: that once overflowed its stack).
+#[test]
+fn non_finite_rays_miss_without_harm() {
+    let s = test_scene(1.0, Vec3::ZERO);
+    let bad = [f32::NAN, f32::INFINITY, f32::NEG_INFINITY];
+    let mut rays = Vec::new();
+    for &x in &bad {
+        rays.push(Ray::new(Vec3::new(0.0, 2.0, 0.0), Vec3::new(x, -1.0, 0.0)));
+        rays.push(Ray::new(Vec3::new(0.0, 2.0, 0.0), Vec3::splat(x)));
+        rays.push(Ray::new(Vec3::new(x, 2.0, 0.0), Vec3::NEG_Y));
+        let mut r = Ray::new(Vec3::new(0.0, 2.0, 0.0), Vec3::NEG_Y);
+        r.t_max = x;
+        rays.push(r);
+    }
+    for r in &rays {
+        let hit = s.intersect(r);
+        assert!(
+            hit.is_none_or(|h| h.t.is_finite() && h.position.is_finite()),
+            "{r:?}"
+        );
+        let _ = s.occluded(r);
+    }
+}

@@ -1,0 +1,426 @@
+//! The light buffer of Haines and Greenberg ("The light buffer: a shadow-testing accelerator",
+//! IEEE CG&A 6(9), 1986), over the cone a light emits its photons into: a grid of direction
+//! cells on the plane facing the cone, each listing the triangles that a ray from the light
+//! through the cell can meet, nearest first.
+//!
+//! Every photon's first ray leaves its light, so its closest hit is the closest of its cell's
+//! list: tested in order of the triangles' distance from the light, it stops at the first
+//! triangle that lies beyond the closest hit found, without a BVH traversal. The lists are
+//! conservative (each cell's frustum is widened by [`WIDEN`], far more than the rounding of the
+//! projection and of the triangle test), so the hit is the one the BVH finds: the same
+//! watertight test on the same triangles, ties to the lowest index. Directions outside the
+//! grid are left to the BVH.
+
+use std::sync::atomic::{AtomicUsize, Ordering};
+
+use glam::{DVec2, DVec3, Vec3};
+use rayon::prelude::*;
+
+use crate::bvh::{self, Barycentric};
+use crate::geometry::Packed;
+use crate::ray::Ray;
+use crate::watertight::intersect_soa;
+
+/// How far cell frustums are widened, in tangents: about 0.006 degrees, against rounding errors
+/// of about 1e-7 in the projection and the cell lookup.
+const WIDEN: f64 = 1e-4;
+
+/// The widest cone a buffer is built for (half-angle 60 degrees: tangents up to 1.73).
+pub const MIN_COS: f64 = 0.5;
+
+/// Cells along each edge of the grid. On `sphere` (65k triangles), against the BVH: 128 gave
+/// 6.9 triangle tests a first ray, 256 gave 4.4 and 512 3.2, but 512 quadruples the set-up.
+pub const RESOLUTION: u32 = 256;
+
+/// The most entries a buffer holds (128 MiB); a scene that would need more (huge triangles
+/// covering most cells, or tens of millions in the cone) keeps the BVH for its first rays.
+const MAX_ENTRIES: usize = 1 << 24;
+
+/// How much each triangle's distance from the light is lowered before it is compared with
+/// hit distances (which carry the direction's length, 1 within 1e-7, and the test's rounding).
+const NEAR_MARGIN: f64 = 1e-4;
+
+/// A cell's list entry: a triangle (index in BVH order) and a lower bound of its distance
+/// from the light in BVH units.
+#[derive(Clone, Copy, Debug)]
+struct Entry {
+    near: f32,
+    triangle: u32,
+}
+
+/// The light buffer of one light position (see the module).
+#[derive(Clone)]
+pub struct LightBuffer {
+    origin: Vec3,
+    /// The grid's plane: tangent directions (u, v) and the cone's axis (w).
+    frame: [Vec3; 3],
+    /// The grid spans tangents u / w and v / w in [-extent, extent].
+    extent: f32,
+    resolution: u32,
+    /// Where each cell's entries start (R^2 + 1 offsets).
+    start: Vec<u32>,
+    entries: Vec<Entry>,
+}
+
+impl std::fmt::Debug for LightBuffer {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("LightBuffer")
+            .field("origin", &self.origin)
+            .field("resolution", &self.resolution)
+            .field("entries", &self.entries.len())
+            .finish()
+    }
+}
+
+/// A convex polygon of at most 7 vertices (a triangle clipped by 4 planes).
+#[derive(Clone, Copy)]
+struct Polygon {
+    points: [DVec3; 8],
+    len: usize,
+}
+
+impl Polygon {
+    /// The part where `f(p) >= 0` (Sutherland-Hodgman against one plane, f linear).
+    fn clip(&self, f: impl Fn(DVec3) -> f64) -> Polygon {
+        let mut out = Polygon {
+            points: [DVec3::ZERO; 8],
+            len: 0,
+        };
+        for i in 0..self.len {
+            let (p, q) = (self.points[i], self.points[(i + 1) % self.len]);
+            let (fp, fq) = (f(p), f(q));
+            if fp >= 0.0 {
+                out.points[out.len] = p;
+                out.len += 1;
+            }
+            if (fp >= 0.0) != (fq >= 0.0) {
+                out.points[out.len] = p + (q - p) * (fp / (fp - fq));
+                out.len += 1;
+            }
+        }
+        out
+    }
+}
+
+impl LightBuffer {
+    /// The buffer of the light at `origin` (world) over the cone around `axis` of half-angle
+    /// cosine `cos_half_angle`, for `triangles` (BVH order, BVH units: world times `scale`),
+    /// `resolution` cells along the grid's edge. None for a cone wider than [`MIN_COS`]
+    /// allows, or past [`MAX_ENTRIES`].
+    pub(crate) fn build(
+        origin: Vec3,
+        axis: Vec3,
+        cos_half_angle: f64,
+        triangles: &[Packed],
+        scale: f32,
+        resolution: u32,
+    ) -> Option<LightBuffer> {
+        let axis = axis.as_dvec3().normalize_or_zero();
+        if !(MIN_COS..=1.0).contains(&cos_half_angle) || axis == DVec3::ZERO {
+            return None;
+        }
+        let r = resolution.max(1);
+        let light = (origin * scale).as_dvec3();
+        // A little wider than the cone, so its edge directions fall inside the grid.
+        let sin = (1.0 - cos_half_angle * cos_half_angle).max(0.0).sqrt();
+        let extent = ((sin / cos_half_angle) * 1.01 + 1e-3) as f32;
+        let (u, v) = axis.any_orthonormal_pair();
+        let frame = [u, v, axis];
+        let grid = Grid {
+            frame,
+            extent: extent as f64,
+            r,
+        };
+        // Nearest first (non-negative floats order as their bits), then by index: a cell's
+        // list is the triangles covering it in this order.
+        let mut order: Vec<(u32, u32)> = triangles
+            .par_iter()
+            .enumerate()
+            .map(|(i, t)| {
+                let p = [0, 1, 2].map(|k| t.tri.vertex(k).as_dvec3() - light);
+                let near = (distance_to_triangle(p) * (1.0 - NEAR_MARGIN)) as f32;
+                // NaN or a negative zero would sort last and be skipped: test such a one first.
+                let near = if near > 0.0 { near } else { 0.0 };
+                (near.to_bits(), i as u32)
+            })
+            .collect();
+        order.par_sort_unstable();
+        let total = AtomicUsize::new(0);
+        let covered: Vec<(u32, u32)> = order
+            .par_iter()
+            .enumerate()
+            .flat_map_iter(|(rank, &(_, i))| {
+                let mut out = Vec::new();
+                if total.load(Ordering::Relaxed) <= MAX_ENTRIES {
+                    let t = &triangles[i as usize];
+                    let p = [0, 1, 2].map(|k| t.tri.vertex(k).as_dvec3() - light);
+                    grid.covered_cells(p, |cell| out.push((cell, rank as u32)));
+                    total.fetch_add(out.len(), Ordering::Relaxed);
+                }
+                out.into_iter()
+            })
+            .collect();
+        if total.into_inner() > MAX_ENTRIES {
+            return None;
+        }
+        // A counting sort by cell keeps each cell's entries in the order above.
+        let count = (r as usize) * (r as usize);
+        let mut start = vec![0u32; count + 1];
+        for &(c, _) in &covered {
+            start[c as usize + 1] += 1;
+        }
+        for c in 0..count {
+            start[c + 1] += start[c];
+        }
+        let mut next = start.clone();
+        let mut entries = vec![
+            Entry {
+                near: 0.0,
+                triangle: 0
+            };
+            covered.len()
+        ];
+        for &(c, rank) in &covered {
+            let (near, triangle) = order[rank as usize];
+            entries[next[c as usize] as usize] = Entry {
+                near: f32::from_bits(near),
+                triangle,
+            };
+            next[c as usize] += 1;
+        }
+        Some(LightBuffer {
+            origin,
+            frame: frame.map(|a| a.as_vec3()),
+            extent,
+            resolution: r,
+            start,
+            entries,
+        })
+    }
+
+    /// The light position it was built for.
+    pub fn origin(&self) -> Vec3 {
+        self.origin
+    }
+
+    /// Entries over all cells (a triangle is listed in every cell it covers).
+    pub fn entries(&self) -> usize {
+        self.entries.len()
+    }
+
+    /// The cell of direction `d`, None outside the grid.
+    #[inline]
+    fn cell_of(&self, d: Vec3) -> Option<usize> {
+        let w = d.dot(self.frame[2]);
+        let (a, b) = (d.dot(self.frame[0]) / w, d.dot(self.frame[1]) / w);
+        // Written so that NaN is outside.
+        if !(w > 0.0 && a.abs() <= self.extent && b.abs() <= self.extent) {
+            return None;
+        }
+        let r = self.resolution as usize;
+        let k = 0.5 * r as f32 / self.extent;
+        // `as usize` saturates: the edges' rounding stays in the grid.
+        let q = |x: f32| (((x + self.extent) * k) as usize).min(r - 1);
+        Some(q(b) * r + q(a))
+    }
+
+    /// Closest hit of `ray` (leaving [`LightBuffer::origin`]) as [`bvh::closest_uv`] gives it;
+    /// None when its direction is outside the grid.
+    #[inline]
+    #[allow(clippy::type_complexity)]
+    pub(crate) fn closest(
+        &self,
+        triangles: &[Packed],
+        scale: f32,
+        ray: &Ray,
+    ) -> Option<Option<(u32, f32, Barycentric)>> {
+        let cell = self.cell_of(ray.direction)?;
+        let space = bvh::ray_space(ray, scale);
+        let t_max = ray.t_max * scale;
+        let list = &self.entries[self.start[cell] as usize..self.start[cell + 1] as usize];
+        // Index 0 until a hit: a hit at exactly t_max (tied with "nothing") is not taken.
+        let mut best = (0u32, t_max, Barycentric::default());
+        for e in list {
+            if e.near > best.1 {
+                break;
+            }
+            // SAFETY of the index: entries were built from `triangles`' own indices.
+            let tri = &triangles[e.triangle as usize].tri;
+            if let Some(h) = intersect_soa(&space, tri, bvh::T_MIN, best.1)
+                && (h.t < best.1 || (h.t == best.1 && e.triangle < best.0))
+            {
+                best = (e.triangle, h.t, Barycentric { u: h.u, v: h.v });
+            }
+        }
+        Some((best.1 < t_max).then_some((best.0, best.1 / scale, best.2)))
+    }
+}
+
+/// The grid of a buffer while it is built, in f64.
+struct Grid {
+    frame: [DVec3; 3],
+    extent: f64,
+    r: u32,
+}
+
+impl Grid {
+    /// Calls `add` with every cell whose widened frustum the triangle `p` (relative to the
+    /// light) may meet.
+    fn covered_cells(&self, p: [DVec3; 3], mut add: impl FnMut(u32)) {
+        let f = &self.frame;
+        let local = p.map(|q| DVec3::new(q.dot(f[0]), q.dot(f[1]), q.dot(f[2])));
+        let mut poly = Polygon {
+            points: [DVec3::ZERO; 8],
+            len: 3,
+        };
+        poly.points[..3].copy_from_slice(&local);
+        // The grid's frustum, widened: |u|, |v| <= (extent + WIDEN) w.
+        let reach = self.extent + WIDEN;
+        for (axis, sign) in [(0, 1.0), (0, -1.0), (1, 1.0), (1, -1.0)] {
+            poly = poly.clip(|q| reach * q.z + sign * q[axis]);
+            if poly.len == 0 {
+                return;
+            }
+        }
+        let size = p.iter().fold(0.0f64, |a, q| a.max(q.abs().max_element()));
+        let pts = &poly.points[..poly.len];
+        // A point at (or within rounding of) the light: its tangents are meaningless, so every
+        // cell is kept.
+        let whole = pts.iter().any(|q| q.z <= 1e-9 * size);
+        let flat: Vec<DVec2> = if whole {
+            Vec::new()
+        } else {
+            pts.iter().map(|q| DVec2::new(q.x, q.y) / q.z).collect()
+        };
+        let (lo, hi) = if whole {
+            (DVec2::splat(-self.extent), DVec2::splat(self.extent))
+        } else {
+            flat.iter().fold(
+                (DVec2::splat(f64::INFINITY), DVec2::splat(f64::NEG_INFINITY)),
+                |(lo, hi), q| (lo.min(*q), hi.max(*q)),
+            )
+        };
+        let rf = self.r as f64;
+        let step = 2.0 * self.extent / rf;
+        let index = |x: f64| ((x + self.extent) / step).floor().clamp(0.0, rf - 1.0) as u32;
+        let (c0, c1) = (index(lo.x - WIDEN), index(hi.x + WIDEN));
+        let (r0, r1) = (index(lo.y - WIDEN), index(hi.y + WIDEN));
+        // Twice the signed area: the orientation of the projected polygon's edges.
+        let area: f64 = (0..flat.len())
+            .map(|i| flat[i].perp_dot(flat[(i + 1) % flat.len()]))
+            .sum();
+        let extent = (hi - lo).max_element();
+        let separable = !whole && area.abs() > 1e-12 * extent * extent;
+        for row in r0..=r1 {
+            for col in c0..=c1 {
+                let corner = |c: u32, r: u32| {
+                    DVec2::new(c as f64, r as f64) * step - DVec2::splat(self.extent)
+                };
+                let cell_lo = corner(col, row) - WIDEN;
+                let cell_hi = corner(col + 1, row + 1) + WIDEN;
+                if separable && separated(&flat, area, cell_lo, cell_hi) {
+                    continue;
+                }
+                add(row * self.r + col);
+            }
+        }
+    }
+}
+
+/// Whether an edge of the convex polygon `flat` (orientation: the sign of `area`) has the
+/// whole rectangle [lo, hi] strictly outside it.
+fn separated(flat: &[DVec2], area: f64, lo: DVec2, hi: DVec2) -> bool {
+    (0..flat.len()).any(|i| {
+        let (a, b) = (flat[i], flat[(i + 1) % flat.len()]);
+        let e = b - a;
+        // Outward normal: to the right of the edge for a counter-clockwise polygon.
+        let n = if area > 0.0 {
+            DVec2::new(e.y, -e.x)
+        } else {
+            DVec2::new(-e.y, e.x)
+        };
+        // The rectangle's corner deepest inside the edge.
+        let c = DVec2::new(
+            if n.x > 0.0 { lo.x } else { hi.x },
+            if n.y > 0.0 { lo.y } else { hi.y },
+        );
+        n.dot(c - a) > 0.0
+    })
+}
+
+/// Distance from the origin to the triangle `p` (Ericson, Real-Time Collision Detection,
+/// 5.1.5: the closest point by Voronoi regions).
+fn distance_to_triangle(p: [DVec3; 3]) -> f64 {
+    let [a, b, c] = p;
+    let (ab, ac) = (b - a, c - a);
+    let (d1, d2) = (ab.dot(-a), ac.dot(-a));
+    if d1 <= 0.0 && d2 <= 0.0 {
+        return a.length();
+    }
+    let (d3, d4) = (ab.dot(-b), ac.dot(-b));
+    if d3 >= 0.0 && d4 <= d3 {
+        return b.length();
+    }
+    let vc = d1 * d4 - d3 * d2;
+    if vc <= 0.0 && d1 >= 0.0 && d3 <= 0.0 {
+        return (a + ab * (d1 / (d1 - d3))).length();
+    }
+    let (d5, d6) = (ab.dot(-c), ac.dot(-c));
+    if d6 >= 0.0 && d5 <= d6 {
+        return c.length();
+    }
+    let vb = d5 * d2 - d1 * d6;
+    if vb <= 0.0 && d2 >= 0.0 && d6 <= 0.0 {
+        return (a + ac * (d2 / (d2 - d6))).length();
+    }
+    let va = d3 * d6 - d5 * d4;
+    if va <= 0.0 && d4 - d3 >= 0.0 && d5 - d6 >= 0.0 {
+        return (b + (c - b) * ((d4 - d3) / ((d4 - d3) + (d5 - d6)))).length();
+    }
+    let denom = 1.0 / (va + vb + vc);
+    (a + ab * (vb * denom) + ac * (vc * denom)).length()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use test_kit::Rng;
+
+    #[test]
+    fn the_distance_to_a_triangle_is_its_closest_point() {
+        let t = [
+            DVec3::new(1.0, 0.0, 2.0),
+            DVec3::new(-1.0, 0.0, 2.0),
+            DVec3::new(0.0, 1.0, 2.0),
+        ];
+        // Facing the origin: the foot of the perpendicular, inside.
+        assert!((distance_to_triangle(t) - 2.0).abs() < 1e-12);
+        // A vertex, and an edge's interior.
+        let moved = t.map(|p| p + DVec3::new(3.0, 0.0, 0.0));
+        assert!((distance_to_triangle(moved) - (4.0f64 + 4.0).sqrt()).abs() < 1e-12);
+        let below = t.map(|p| p + DVec3::new(0.0, 1.0, 0.0));
+        assert!((distance_to_triangle(below) - (1.0f64 + 4.0).sqrt()).abs() < 1e-12);
+        // Against a brute-force minimum over a fine barycentric grid.
+        let mut rng = Rng(3);
+        for _ in 0..200 {
+            let p = [0; 3].map(|_| {
+                DVec3::new(
+                    rng.next_f32() as f64 * 4.0 - 2.0,
+                    rng.next_f32() as f64 * 4.0 - 2.0,
+                    rng.next_f32() as f64 * 4.0 - 2.0,
+                )
+            });
+            let n = 200;
+            let mut brute = f64::INFINITY;
+            for i in 0..=n {
+                for j in 0..=n - i {
+                    let (u, v) = (i as f64 / n as f64, j as f64 / n as f64);
+                    let q = p[0] + (p[1] - p[0]) * u + (p[2] - p[0]) * v;
+                    brute = brute.min(q.length());
+                }
+            }
+            let d = distance_to_triangle(p);
+            assert!(d <= brute + 1e-12 && d > brute - 0.05, "{d} vs {brute}");
+        }
+    }
+}

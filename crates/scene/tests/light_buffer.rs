@@ -1,0 +1,144 @@
+//! The light buffer finds the first hits the BVH finds (see `scene::light_buffer`).
+
+use glam::Vec3;
+use scene::light_buffer::RESOLUTION;
+use scene::{Hit, LightBuffer, Material, Ray, Scene};
+use test_kit::Rng;
+use test_kit::scenes::{floor, point_light, scene, smooth_sphere};
+
+const LIGHT: Vec3 = Vec3::new(0.3, 4.0, -0.2);
+
+/// A glass sphere of 4k triangles over a floor, and a light above.
+fn sphere_scene() -> Scene {
+    let mut tris = smooth_sphere(Vec3::new(0.0, 1.0, 0.0), 0.8, 32, 64, 1, 1);
+    tris.extend(floor(5.0, 0.0, 0));
+    let glass = Material::Dielectric {
+        ior: 1.5,
+        absorption: Vec3::ZERO,
+        priority: 0,
+    };
+    scene(
+        tris,
+        vec![Material::Lambert { albedo: Vec3::ONE }, glass],
+        vec![point_light(LIGHT, 1.0)],
+        vec![],
+    )
+}
+
+fn same(a: Option<Hit>, b: Option<Hit>) -> bool {
+    match (a, b) {
+        (None, None) => true,
+        (Some(a), Some(b)) => {
+            a.t.to_bits() == b.t.to_bits()
+                && a.primitive == b.primitive
+                && a.barycentrics == b.barycentrics
+                && a.position == b.position
+        }
+        _ => false,
+    }
+}
+
+/// The cone from the light around the sphere (bounding radius 0.9).
+fn buffer(s: &Scene) -> LightBuffer {
+    let to = Vec3::new(0.0, 1.0, 0.0) - LIGHT;
+    let cos = (1.0 - (0.9 / to.length() as f64).powi(2)).sqrt();
+    s.light_buffer(LIGHT, to, cos, RESOLUTION)
+        .expect("a narrow cone")
+}
+
+#[test]
+fn first_hits_are_the_bvh_hits() {
+    let s = sphere_scene();
+    let b = buffer(&s);
+    assert!(b.entries() > s.triangle_count());
+    let axis = (Vec3::new(0.0, 1.0, 0.0) - LIGHT).normalize();
+    let mut rng = Rng(7);
+    let cos = (1.0 - (0.9 / (Vec3::new(0.0, 1.0, 0.0) - LIGHT).length()).powi(2)).sqrt();
+    let mut inside = 0;
+    for _ in 0..40_000 {
+        // Directions around the cone's axis, some beyond the grid (left to the BVH).
+        let d = (axis + 0.35 * rng.dir()).normalize();
+        let ray = Ray::new(LIGHT, d);
+        inside += (d.dot(axis) >= cos) as u32;
+        assert!(
+            same(
+                s.intersect_uncoloured_from(&b, &ray),
+                s.intersect_uncoloured(&ray)
+            ),
+            "direction {d}"
+        );
+    }
+    assert!(inside > 10_000, "{inside} of 40000 in the cone");
+}
+
+/// Rays through the vertices and edge midpoints, where rounding decides which triangle is
+/// hit: the widened cells must list every candidate the BVH sees.
+#[test]
+fn rays_through_vertices_and_edges_find_the_same_triangle() {
+    let s = sphere_scene();
+    let b = buffer(&s);
+    let mut rays = 0;
+    for p in s.triangle_positions() {
+        for q in [p[0], p[1], p[2], 0.5 * (p[0] + p[1]), 0.5 * (p[1] + p[2])] {
+            let ray = Ray::new(LIGHT, (q - LIGHT).normalize());
+            rays += 1;
+            assert!(
+                same(
+                    s.intersect_uncoloured_from(&b, &ray),
+                    s.intersect_uncoloured(&ray)
+                ),
+                "towards {q}"
+            );
+        }
+    }
+    assert!(rays > 10_000);
+}
+
+#[test]
+fn other_origins_and_bounded_rays_go_as_through_the_bvh() {
+    let s = sphere_scene();
+    let b = buffer(&s);
+    let mut rng = Rng(9);
+    for _ in 0..2000 {
+        let d = (Vec3::new(0.0, 1.0, 0.0) - LIGHT + 0.5 * rng.dir()).normalize();
+        let elsewhere = Ray::new(LIGHT + Vec3::new(0.01, 0.0, 0.0), d);
+        assert!(same(
+            s.intersect_uncoloured_from(&b, &elsewhere),
+            s.intersect_uncoloured(&elsewhere)
+        ));
+        let mut short = Ray::new(LIGHT, d);
+        short.t_max = 3.0 + rng.next_f32();
+        assert!(same(
+            s.intersect_uncoloured_from(&b, &short),
+            s.intersect_uncoloured(&short)
+        ));
+    }
+}
+
+#[test]
+fn wide_or_degenerate_cones_get_no_buffer() {
+    let s = sphere_scene();
+    assert!(s.light_buffer(LIGHT, Vec3::NEG_Y, 0.4, 64).is_none());
+    assert!(s.light_buffer(LIGHT, Vec3::ZERO, 0.9, 64).is_none());
+    assert!(s.light_buffer(LIGHT, Vec3::NEG_Y, f64::NAN, 64).is_none());
+    assert!(s.light_buffer(LIGHT, Vec3::NEG_Y, 0.6, 64).is_some());
+}
+
+/// Non-finite directions have a cell or none, never a panic, and miss as the BVH does.
+#[test]
+fn non_finite_directions_are_ordinary_inputs() {
+    let s = sphere_scene();
+    let b = buffer(&s);
+    for d in [
+        Vec3::NAN,
+        Vec3::new(f32::INFINITY, 0.0, 0.0),
+        Vec3::ZERO,
+        Vec3::new(0.0, -f32::MIN_POSITIVE, 0.0),
+    ] {
+        let ray = Ray::new(LIGHT, d);
+        assert!(same(
+            s.intersect_uncoloured_from(&b, &ray),
+            s.intersect_uncoloured(&ray)
+        ));
+    }
+}
