@@ -68,18 +68,32 @@ pub enum Aiming {
     Projected,
 }
 
-/// A cone (axis, cosine of the half-angle) holding all of `cones`; None without cones.
+/// A cone (axis, cosine of the half-angle) holding all of `cones` (cosine -1: every
+/// direction); None without cones.
 fn bounding_cone(cones: &[Cone]) -> Option<(Vec3, f64)> {
+    if cones.is_empty() {
+        return None;
+    }
     let axis = cones
         .iter()
         .fold(glam::DVec3::ZERO, |a, c| a + c.axis())
-        .try_normalize()?;
+        .normalize_or(glam::DVec3::Z);
     let half = cones
         .iter()
         .map(|c| axis.dot(c.axis()).clamp(-1.0, 1.0).acos() + c.cos_max().clamp(-1.0, 1.0).acos())
         .fold(0.0f64, f64::max);
-    (half < std::f64::consts::PI).then(|| (axis.as_vec3(), half.cos()))
+    Some((axis.as_vec3(), half.min(std::f64::consts::PI).cos()))
 }
+
+/// A light's first hits go through a light buffer only when it emits at least this many
+/// photons, and [`BUFFER_PHOTONS_PER_TRIANGLE`] a triangle of the scene. The buffer's set-up is
+/// paid back (in instructions, against the BVH) after about 186k photons on `ring` (+38M of
+/// set-up, 204 fewer a photon), 232k on `sphere` (+201M, 865) and 300k on `cognac` (+472M,
+/// 1571): it grows with the cells the triangles cover more than with their number.
+const BUFFER_MIN_PHOTONS: u64 = 250_000;
+
+/// See [`BUFFER_MIN_PHOTONS`]: a bound for scenes far larger than the canonical ones.
+const BUFFER_PHOTONS_PER_TRIANGLE: u64 = 2;
 
 /// Projection map resolution (rows x 2 rows equal-area cells, about 0.5 degrees).
 pub const MAP_ROWS: u32 = 256;
@@ -140,17 +154,11 @@ impl Emitter {
                     });
                     aim.with_map(map);
                 }
-                let buffer =
-                    bounding_cone(aim.cones())
-                        .filter(|_| n > 0)
-                        .and_then(|(axis, cos)| {
-                            scene.light_buffer(
-                                light.position,
-                                axis,
-                                cos,
-                                scene::light_buffer::RESOLUTION,
-                            )
-                        });
+                let worth = n >= BUFFER_MIN_PHOTONS
+                    && n >= BUFFER_PHOTONS_PER_TRIANGLE * scene.triangle_count() as u64;
+                let buffer = bounding_cone(aim.cones())
+                    .filter(|_| worth && n > 0)
+                    .and_then(|(axis, cos)| scene.light_buffer(light.position, axis, cos));
                 LightPlan {
                     light: i,
                     name: light.name.clone(),

@@ -107,8 +107,8 @@ fn traced(
     let mut specular_bounces = 0u32;
     for _ in 0..MAX_BOUNCES {
         on_ray(&ray);
-        let hit = match buffer.take() {
-            Some(b) => scene.intersect_uncoloured_from(b, &ray),
+        let hit = match buffer.take().and_then(|b| scene.intersect_through(b, &ray)) {
+            Some(hit) => hit,
             None => scene.intersect_uncoloured(&ray),
         };
         let Some(hit) = hit else {

@@ -1,15 +1,15 @@
 //! The light buffer of Haines and Greenberg ("The light buffer: a shadow-testing accelerator",
-//! IEEE CG&A 6(9), 1986), over the cone a light emits its photons into: a grid of direction
-//! cells on the plane facing the cone, each listing the triangles that a ray from the light
-//! through the cell can meet, nearest first.
+//! IEEE CG&A 6(9), 1986): grids of direction cells around a point light, each cell listing the
+//! triangles that a ray from the light through it can meet, nearest first. One grid faces the
+//! cone the light emits its photons into when that cone is narrow; otherwise six make a cube.
 //!
 //! Every photon's first ray leaves its light, so its closest hit is the closest of its cell's
 //! list: tested in order of the triangles' distance from the light, it stops at the first
 //! triangle that lies beyond the closest hit found, without a BVH traversal. The lists are
 //! conservative (each cell's frustum is widened by [`WIDEN`], far more than the rounding of the
 //! projection and of the triangle test), so the hit is the one the BVH finds: the same
-//! watertight test on the same triangles, ties to the lowest index. Directions outside the
-//! grid are left to the BVH.
+//! watertight test on the same triangles, ties to the lowest index. Directions outside a
+//! facing grid are left to the BVH.
 
 use std::sync::atomic::{AtomicUsize, Ordering};
 
@@ -25,12 +25,21 @@ use crate::watertight::intersect_soa;
 /// of about 1e-7 in the projection and the cell lookup.
 const WIDEN: f64 = 1e-4;
 
-/// The widest cone a buffer is built for (half-angle 60 degrees: tangents up to 1.73).
+/// The widest cone one grid is built for (half-angle 60 degrees: tangents up to 1.73); a wider
+/// one gets a cube.
 pub const MIN_COS: f64 = 0.5;
 
-/// Cells along each edge of the grid. On `sphere` (65k triangles), against the BVH: 128 gave
-/// 6.9 triangle tests a first ray, 256 gave 4.4 and 512 3.2, but 512 quadruples the set-up.
+/// Cells along each edge of the grid facing a cone. On `sphere` (65k triangles), against the
+/// BVH: 128 gave 6.9 triangle tests a first ray, 256 gave 4.4 and 512 3.2, but 512 quadruples
+/// the set-up.
 pub const RESOLUTION: u32 = 256;
+
+/// Cells along each edge of a cube's faces. On `ring`: 128 gave 5.0 triangle tests a first
+/// ray and 256 3.4, but 256 cost three times the set-up for a third of the gain.
+pub const CUBE_RESOLUTION: u32 = 128;
+
+/// Per cube face (the major axis m): the axes of the face's two tangents.
+const FACE_AXES: [(usize, usize); 3] = [(1, 2), (2, 0), (0, 1)];
 
 /// The most entries a buffer holds (128 MiB); a scene that would need more (huge triangles
 /// covering most cells, or tens of millions in the cone) keeps the BVH for its first rays.
@@ -52,9 +61,11 @@ struct Entry {
 #[derive(Clone)]
 pub struct LightBuffer {
     origin: Vec3,
-    /// The grid's plane: tangent directions (u, v) and the cone's axis (w).
+    /// One grid facing the cone (`frame`: tangent directions u, v and the cone's axis w), or
+    /// a cube of six around the light (`frame` unused).
+    cube: bool,
     frame: [Vec3; 3],
-    /// The grid spans tangents u / w and v / w in [-extent, extent].
+    /// A grid spans tangents u / w and v / w in [-extent, extent] (1 on a cube's faces).
     extent: f32,
     resolution: u32,
     /// Where each cell's entries start (R^2 + 1 offsets).
@@ -103,33 +114,53 @@ impl Polygon {
 }
 
 impl LightBuffer {
-    /// The buffer of the light at `origin` (world) over the cone around `axis` of half-angle
-    /// cosine `cos_half_angle`, for `triangles` (BVH order, BVH units: world times `scale`),
-    /// `resolution` cells along the grid's edge. None for a cone wider than [`MIN_COS`]
-    /// allows, or past [`MAX_ENTRIES`].
+    /// The buffer of the light at `origin` (world) for the directions of the cone around
+    /// `axis` of half-angle cosine `cos_half_angle`, over `triangles` (BVH order, BVH units:
+    /// world times `scale`): one grid of [`RESOLUTION`] cells a side facing the cone, or for
+    /// a cone wider than [`MIN_COS`] allows (or no cone: a NaN cosine) a cube of six grids of
+    /// [`CUBE_RESOLUTION`]. None past [`MAX_ENTRIES`].
     pub(crate) fn build(
         origin: Vec3,
         axis: Vec3,
         cos_half_angle: f64,
         triangles: &[Packed],
         scale: f32,
-        resolution: u32,
     ) -> Option<LightBuffer> {
         let axis = axis.as_dvec3().normalize_or_zero();
-        if !(MIN_COS..=1.0).contains(&cos_half_angle) || axis == DVec3::ZERO {
-            return None;
-        }
-        let r = resolution.max(1);
+        let cube = !(MIN_COS..=1.0).contains(&cos_half_angle) || axis == DVec3::ZERO;
+        let r = if cube { CUBE_RESOLUTION } else { RESOLUTION };
         let light = (origin * scale).as_dvec3();
-        // A little wider than the cone, so its edge directions fall inside the grid.
-        let sin = (1.0 - cos_half_angle * cos_half_angle).max(0.0).sqrt();
-        let extent = ((sin / cos_half_angle) * 1.01 + 1e-3) as f32;
-        let (u, v) = axis.any_orthonormal_pair();
-        let frame = [u, v, axis];
-        let grid = Grid {
-            frame,
-            extent: extent as f64,
-            r,
+        let (frame, extent) = if cube {
+            ([DVec3::X, DVec3::Y, DVec3::Z], 1.0f32)
+        } else {
+            // A little wider than the cone, so its edge directions fall inside the grid.
+            let sin = (1.0 - cos_half_angle * cos_half_angle).max(0.0).sqrt();
+            let (u, v) = axis.any_orthonormal_pair();
+            ([u, v, axis], ((sin / cos_half_angle) * 1.01 + 1e-3) as f32)
+        };
+        let grids: Vec<Grid> = if cube {
+            (0..6)
+                .map(|face| {
+                    let (m, s) = (face / 2, if face % 2 == 0 { 1.0 } else { -1.0 });
+                    let (ua, va) = FACE_AXES[m];
+                    let unit = |a: usize| {
+                        DVec3::from_array(std::array::from_fn(|i| (i == a) as u8 as f64))
+                    };
+                    Grid {
+                        frame: [unit(ua), unit(va), unit(m) * s],
+                        extent: 1.0,
+                        r,
+                        first: face as u32 * r * r,
+                    }
+                })
+                .collect()
+        } else {
+            vec![Grid {
+                frame,
+                extent: extent as f64,
+                r,
+                first: 0,
+            }]
         };
         // Nearest first (non-negative floats order as their bits), then by index: a cell's
         // list is the triangles covering it in this order.
@@ -145,28 +176,38 @@ impl LightBuffer {
             })
             .collect();
         order.par_sort_unstable();
+        // In chunks of ranks, each chunk's cells in one vector (a vector a triangle was a third
+        // of the set-up in allocations).
         let total = AtomicUsize::new(0);
-        let covered: Vec<(u32, u32)> = order
-            .par_iter()
+        let chunks: Vec<Vec<(u32, u32)>> = order
+            .par_chunks(1024)
             .enumerate()
-            .flat_map_iter(|(rank, &(_, i))| {
-                let mut out = Vec::new();
-                if total.load(Ordering::Relaxed) <= MAX_ENTRIES {
+            .map(|(c, chunk)| {
+                let mut out = Vec::with_capacity(4 * chunk.len());
+                for (k, &(_, i)) in chunk.iter().enumerate() {
+                    if total.load(Ordering::Relaxed) > MAX_ENTRIES {
+                        break;
+                    }
+                    let rank = (c * 1024 + k) as u32;
                     let t = &triangles[i as usize];
                     let p = [0, 1, 2].map(|k| t.tri.vertex(k).as_dvec3() - light);
-                    grid.covered_cells(p, |cell| out.push((cell, rank as u32)));
-                    total.fetch_add(out.len(), Ordering::Relaxed);
+                    let before = out.len();
+                    for grid in &grids {
+                        grid.covered_cells(p, |cell| out.push((cell, rank)));
+                    }
+                    total.fetch_add(out.len() - before, Ordering::Relaxed);
                 }
-                out.into_iter()
+                out
             })
             .collect();
         if total.into_inner() > MAX_ENTRIES {
             return None;
         }
+        let covered = || chunks.iter().flatten();
         // A counting sort by cell keeps each cell's entries in the order above.
-        let count = (r as usize) * (r as usize);
+        let count = grids.len() * (r as usize) * (r as usize);
         let mut start = vec![0u32; count + 1];
-        for &(c, _) in &covered {
+        for &(c, _) in covered() {
             start[c as usize + 1] += 1;
         }
         for c in 0..count {
@@ -178,9 +219,9 @@ impl LightBuffer {
                 near: 0.0,
                 triangle: 0
             };
-            covered.len()
+            start[count] as usize
         ];
-        for &(c, rank) in &covered {
+        for &(c, rank) in covered() {
             let (near, triangle) = order[rank as usize];
             entries[next[c as usize] as usize] = Entry {
                 near: f32::from_bits(near),
@@ -190,6 +231,7 @@ impl LightBuffer {
         }
         Some(LightBuffer {
             origin,
+            cube,
             frame: frame.map(|a| a.as_vec3()),
             extent,
             resolution: r,
@@ -208,20 +250,46 @@ impl LightBuffer {
         self.entries.len()
     }
 
-    /// The cell of direction `d`, None outside the grid.
+    /// The cell of direction `d`, None outside the grid. On a cube: the face of the largest
+    /// component (x before y before z on ties), then the tangents on it.
     #[inline]
     fn cell_of(&self, d: Vec3) -> Option<usize> {
-        let w = d.dot(self.frame[2]);
-        let (a, b) = (d.dot(self.frame[0]) / w, d.dot(self.frame[1]) / w);
+        let (face, w, a, b) = if self.cube {
+            let m = d.abs();
+            let major = if m.x >= m.y && m.x >= m.z {
+                0
+            } else if m.y >= m.z {
+                1
+            } else {
+                2
+            };
+            let (ua, va) = FACE_AXES[major];
+            (
+                2 * major + (d[major] < 0.0) as usize,
+                m[major],
+                d[ua],
+                d[va],
+            )
+        } else {
+            let f = &self.frame;
+            (0, d.dot(f[2]), d.dot(f[0]), d.dot(f[1]))
+        };
+        let (a, b) = (a / w, b / w);
         // Written so that NaN is outside.
         if !(w > 0.0 && a.abs() <= self.extent && b.abs() <= self.extent) {
             return None;
         }
         let r = self.resolution as usize;
         let k = 0.5 * r as f32 / self.extent;
-        // `as usize` saturates: the edges' rounding stays in the grid.
-        let q = |x: f32| (((x + self.extent) * k) as usize).min(r - 1);
-        Some(q(b) * r + q(a))
+        let top = (r - 1) as f32;
+        // SAFETY: a and b are finite and within the extent (above), so the clamped value is
+        // in [0, r - 1], where the conversion is exact (`as` would add a saturation test).
+        let q = |x: f32| unsafe {
+            ((x + self.extent) * k)
+                .clamp(0.0, top)
+                .to_int_unchecked::<u32>()
+        } as usize;
+        Some((face * r + q(b)) * r + q(a))
     }
 
     /// Closest hit of `ray` (leaving [`LightBuffer::origin`]) as [`bvh::closest_uv`] gives it;
@@ -261,6 +329,8 @@ struct Grid {
     frame: [DVec3; 3],
     extent: f64,
     r: u32,
+    /// The index of its first cell in the buffer.
+    first: u32,
 }
 
 impl Grid {
@@ -274,12 +344,16 @@ impl Grid {
             len: 3,
         };
         poly.points[..3].copy_from_slice(&local);
-        // The grid's frustum, widened: |u|, |v| <= (extent + WIDEN) w.
+        // The grid's frustum, widened: |u|, |v| <= (extent + WIDEN) w. Most triangles lie
+        // inside it whole, and need no clipping.
         let reach = self.extent + WIDEN;
-        for (axis, sign) in [(0, 1.0), (0, -1.0), (1, 1.0), (1, -1.0)] {
-            poly = poly.clip(|q| reach * q.z + sign * q[axis]);
-            if poly.len == 0 {
-                return;
+        let inside = |q: &DVec3| q.x.abs().max(q.y.abs()) < reach * q.z;
+        if !local.iter().all(inside) {
+            for (axis, sign) in [(0, 1.0), (0, -1.0), (1, 1.0), (1, -1.0)] {
+                poly = poly.clip(|q| reach * q.z + sign * q[axis]);
+                if poly.len == 0 {
+                    return;
+                }
             }
         }
         let size = p.iter().fold(0.0f64, |a, q| a.max(q.abs().max_element()));
@@ -287,10 +361,14 @@ impl Grid {
         // A point at (or within rounding of) the light: its tangents are meaningless, so every
         // cell is kept.
         let whole = pts.iter().any(|q| q.z <= 1e-9 * size);
-        let flat: Vec<DVec2> = if whole {
-            Vec::new()
+        let mut projected = [DVec2::ZERO; 8];
+        let flat = if whole {
+            &projected[..0]
         } else {
-            pts.iter().map(|q| DVec2::new(q.x, q.y) / q.z).collect()
+            for (f, q) in projected.iter_mut().zip(pts) {
+                *f = DVec2::new(q.x, q.y) / q.z;
+            }
+            &projected[..pts.len()]
         };
         let (lo, hi) = if whole {
             (DVec2::splat(-self.extent), DVec2::splat(self.extent))
@@ -310,7 +388,8 @@ impl Grid {
             .map(|i| flat[i].perp_dot(flat[(i + 1) % flat.len()]))
             .sum();
         let extent = (hi - lo).max_element();
-        let separable = !whole && area.abs() > 1e-12 * extent * extent;
+        // Within one row (or column) of cells, the polygon crosses every cell its box spans.
+        let separable = !whole && r0 != r1 && c0 != c1 && area.abs() > 1e-12 * extent * extent;
         for row in r0..=r1 {
             for col in c0..=c1 {
                 let corner = |c: u32, r: u32| {
@@ -318,10 +397,10 @@ impl Grid {
                 };
                 let cell_lo = corner(col, row) - WIDEN;
                 let cell_hi = corner(col + 1, row + 1) + WIDEN;
-                if separable && separated(&flat, area, cell_lo, cell_hi) {
+                if separable && separated(flat, area, cell_lo, cell_hi) {
                     continue;
                 }
-                add(row * self.r + col);
+                add(self.first + row * self.r + col);
             }
         }
     }

@@ -254,47 +254,39 @@ impl Scene {
     /// [`Scene::intersect`] without the receiver's colour (`color` is white: no vertex colour
     /// or texture is read), for paths that do not shade: photons store the power that arrives,
     /// and the renderer applies the receiver's colour where it looks.
-    #[inline]
+    // Always: the tracer's one call site of it is hot, and LLVM left it out of line once the
+    // light buffer added a second path (+40 instructions a photon on `ring`).
+    #[inline(always)]
     pub fn intersect_uncoloured(&self, ray: &Ray) -> Option<Hit> {
         let g = &self.geometry;
         let (id, t, b) = bvh::closest_uv(&g.tree, &g.triangles, g.scale, ray)?;
         Some(self.hit_record(id, t, b, false))
     }
 
-    /// The light buffer of a light at `position` over the cone around `axis` of half-angle
-    /// cosine `cos_half_angle` (see [`LightBuffer`]), `resolution` cells along each edge of
-    /// its grid; None for a cone wider than [`crate::light_buffer::MIN_COS`] allows.
+    /// The light buffer of a light at `position` for the directions of the cone around `axis`
+    /// of half-angle cosine `cos_half_angle` (see [`LightBuffer`]; a NaN cosine: all
+    /// directions). None when it would be too large.
     pub fn light_buffer(
         &self,
         position: Vec3,
         axis: Vec3,
         cos_half_angle: f64,
-        resolution: u32,
     ) -> Option<LightBuffer> {
         let g = &self.geometry;
-        LightBuffer::build(
-            position,
-            axis,
-            cos_half_angle,
-            &g.triangles,
-            g.scale,
-            resolution,
-        )
+        LightBuffer::build(position, axis, cos_half_angle, &g.triangles, g.scale)
     }
 
-    /// [`Scene::intersect_uncoloured`] through `buffer` when the ray leaves the buffer's light
-    /// (the same hit, found without the BVH), else through the BVH.
+    /// [`Scene::intersect_uncoloured`] through `buffer`, for a ray leaving the buffer's light
+    /// in a direction it covers: the same hit, found without the BVH. None for any other ray
+    /// (the caller casts it through the BVH: one call site keeps that inlined).
     #[inline]
-    pub fn intersect_uncoloured_from(&self, buffer: &LightBuffer, ray: &Ray) -> Option<Hit> {
+    pub fn intersect_through(&self, buffer: &LightBuffer, ray: &Ray) -> Option<Option<Hit>> {
         if ray.origin != buffer.origin() {
-            return self.intersect_uncoloured(ray);
+            return None;
         }
         let g = &self.geometry;
-        let Some(found) = buffer.closest(&g.triangles, g.scale, ray) else {
-            return self.intersect_uncoloured(ray);
-        };
-        let (id, t, b) = found?;
-        Some(self.hit_record(id, t, b, false))
+        let found = buffer.closest(&g.triangles, g.scale, ray)?;
+        Some(found.map(|(id, t, b)| self.hit_record(id, t, b, false)))
     }
 
     /// The raw closest hit, (index in BVH order, t), without the hit record: the

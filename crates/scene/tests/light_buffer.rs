@@ -1,7 +1,6 @@
 //! The light buffer finds the first hits the BVH finds (see `scene::light_buffer`).
 
 use glam::Vec3;
-use scene::light_buffer::RESOLUTION;
 use scene::{Hit, LightBuffer, Material, Ray, Scene};
 use test_kit::Rng;
 use test_kit::scenes::{floor, point_light, scene, smooth_sphere};
@@ -25,6 +24,12 @@ fn sphere_scene() -> Scene {
     )
 }
 
+/// The first hit as the tracer finds it: through the buffer where it covers the ray.
+fn through(s: &Scene, b: &LightBuffer, ray: &Ray) -> Option<Hit> {
+    s.intersect_through(b, ray)
+        .unwrap_or_else(|| s.intersect_uncoloured(ray))
+}
+
 fn same(a: Option<Hit>, b: Option<Hit>) -> bool {
     match (a, b) {
         (None, None) => true,
@@ -38,37 +43,53 @@ fn same(a: Option<Hit>, b: Option<Hit>) -> bool {
     }
 }
 
-/// The cone from the light around the sphere (bounding radius 0.9).
-fn buffer(s: &Scene) -> LightBuffer {
+/// The cone from the light around the sphere (bounding radius 0.9): (axis, cosine).
+fn cone() -> (Vec3, f64) {
     let to = Vec3::new(0.0, 1.0, 0.0) - LIGHT;
-    let cos = (1.0 - (0.9 / to.length() as f64).powi(2)).sqrt();
-    s.light_buffer(LIGHT, to, cos, RESOLUTION)
-        .expect("a narrow cone")
+    (
+        to.normalize(),
+        (1.0 - (0.9 / to.length() as f64).powi(2)).sqrt(),
+    )
+}
+
+/// The grid facing the sphere's cone.
+fn buffer(s: &Scene) -> LightBuffer {
+    let (axis, cos) = cone();
+    s.light_buffer(LIGHT, axis, cos).expect("a buffer")
+}
+
+/// The cube of every direction.
+fn cube(s: &Scene) -> LightBuffer {
+    s.light_buffer(LIGHT, Vec3::Y, -1.0).expect("a buffer")
 }
 
 #[test]
 fn first_hits_are_the_bvh_hits() {
     let s = sphere_scene();
-    let b = buffer(&s);
-    assert!(b.entries() > s.triangle_count());
-    let axis = (Vec3::new(0.0, 1.0, 0.0) - LIGHT).normalize();
-    let mut rng = Rng(7);
-    let cos = (1.0 - (0.9 / (Vec3::new(0.0, 1.0, 0.0) - LIGHT).length()).powi(2)).sqrt();
-    let mut inside = 0;
-    for _ in 0..40_000 {
-        // Directions around the cone's axis, some beyond the grid (left to the BVH).
-        let d = (axis + 0.35 * rng.dir()).normalize();
-        let ray = Ray::new(LIGHT, d);
-        inside += (d.dot(axis) >= cos) as u32;
-        assert!(
-            same(
-                s.intersect_uncoloured_from(&b, &ray),
-                s.intersect_uncoloured(&ray)
-            ),
-            "direction {d}"
-        );
+    let (axis, cos) = cone();
+    for (b, spread) in [(buffer(&s), 0.35), (cube(&s), 4.0)] {
+        assert!(b.entries() > s.triangle_count());
+        let mut rng = Rng(7);
+        let (mut inside, mut covered) = (0, 0);
+        for _ in 0..40_000 {
+            // Directions around the cone's axis, some beyond the grid (left to the BVH); all
+            // around the light for the cube.
+            let d = (axis + spread * rng.dir()).normalize();
+            let ray = Ray::new(LIGHT, d);
+            inside += (d.dot(axis) as f64 >= cos) as u32;
+            covered += s.intersect_through(&b, &ray).is_some() as u32;
+            assert!(
+                same(through(&s, &b, &ray), s.intersect_uncoloured(&ray)),
+                "direction {d}"
+            );
+        }
+        assert!(covered >= inside, "{covered} covered, {inside} in the cone");
+        if spread > 1.0 {
+            assert_eq!(covered, 40_000, "the cube covers every direction");
+        } else {
+            assert!(inside > 10_000, "{inside} of 40000 in the cone");
+        }
     }
-    assert!(inside > 10_000, "{inside} of 40000 in the cone");
 }
 
 /// Rays through the vertices and edge midpoints, where rounding decides which triangle is
@@ -76,22 +97,48 @@ fn first_hits_are_the_bvh_hits() {
 #[test]
 fn rays_through_vertices_and_edges_find_the_same_triangle() {
     let s = sphere_scene();
-    let b = buffer(&s);
-    let mut rays = 0;
-    for p in s.triangle_positions() {
-        for q in [p[0], p[1], p[2], 0.5 * (p[0] + p[1]), 0.5 * (p[1] + p[2])] {
-            let ray = Ray::new(LIGHT, (q - LIGHT).normalize());
-            rays += 1;
+    for b in [buffer(&s), cube(&s)] {
+        let mut rays = 0;
+        for p in s.triangle_positions() {
+            for q in [p[0], p[1], p[2], 0.5 * (p[0] + p[1]), 0.5 * (p[1] + p[2])] {
+                let ray = Ray::new(LIGHT, (q - LIGHT).normalize());
+                rays += 1;
+                assert!(
+                    same(through(&s, &b, &ray), s.intersect_uncoloured(&ray)),
+                    "towards {q}"
+                );
+            }
+        }
+        assert!(rays > 10_000);
+    }
+}
+
+/// Directions exactly on the cube's face boundaries (two or three equal components).
+#[test]
+fn directions_between_cube_faces_find_the_same_triangle() {
+    let s = sphere_scene();
+    let b = cube(&s);
+    let mut rng = Rng(5);
+    for _ in 0..5000 {
+        let x = 0.2 + rng.next_f32();
+        let signs = [0, 1, 2].map(|_| if rng.next_f32() < 0.5 { -1.0 } else { 1.0 });
+        let y = if rng.next_f32() < 0.5 {
+            x
+        } else {
+            rng.next_f32() * x
+        };
+        for d in [
+            Vec3::new(signs[0] * x, signs[1] * x, signs[2] * y),
+            Vec3::new(signs[0] * y, signs[1] * x, signs[2] * x),
+            Vec3::new(signs[0] * x, signs[1] * y, signs[2] * x),
+        ] {
+            let ray = Ray::new(LIGHT, d.normalize());
             assert!(
-                same(
-                    s.intersect_uncoloured_from(&b, &ray),
-                    s.intersect_uncoloured(&ray)
-                ),
-                "towards {q}"
+                same(through(&s, &b, &ray), s.intersect_uncoloured(&ray)),
+                "direction {d}"
             );
         }
     }
-    assert!(rays > 10_000);
 }
 
 #[test]
@@ -103,25 +150,38 @@ fn other_origins_and_bounded_rays_go_as_through_the_bvh() {
         let d = (Vec3::new(0.0, 1.0, 0.0) - LIGHT + 0.5 * rng.dir()).normalize();
         let elsewhere = Ray::new(LIGHT + Vec3::new(0.01, 0.0, 0.0), d);
         assert!(same(
-            s.intersect_uncoloured_from(&b, &elsewhere),
+            through(&s, &b, &elsewhere),
             s.intersect_uncoloured(&elsewhere)
         ));
         let mut short = Ray::new(LIGHT, d);
         short.t_max = 3.0 + rng.next_f32();
         assert!(same(
-            s.intersect_uncoloured_from(&b, &short),
+            through(&s, &b, &short),
             s.intersect_uncoloured(&short)
         ));
     }
 }
 
+/// Wider cones than a grid can face, a zero axis or a NaN cosine: a cube.
 #[test]
-fn wide_or_degenerate_cones_get_no_buffer() {
+fn wide_or_degenerate_cones_get_a_cube() {
     let s = sphere_scene();
-    assert!(s.light_buffer(LIGHT, Vec3::NEG_Y, 0.4, 64).is_none());
-    assert!(s.light_buffer(LIGHT, Vec3::ZERO, 0.9, 64).is_none());
-    assert!(s.light_buffer(LIGHT, Vec3::NEG_Y, f64::NAN, 64).is_none());
-    assert!(s.light_buffer(LIGHT, Vec3::NEG_Y, 0.6, 64).is_some());
+    let down = Ray::new(LIGHT, Vec3::new(0.0, -1.0, 0.0));
+    let up = Ray::new(LIGHT, Vec3::Y);
+    for (axis, cos) in [
+        (Vec3::NEG_Y, 0.4),
+        (Vec3::ZERO, 0.9),
+        (Vec3::NEG_Y, f64::NAN),
+        (Vec3::NEG_Y, -1.0),
+    ] {
+        let b = s.light_buffer(LIGHT, axis, cos).expect("a buffer");
+        assert!(s.intersect_through(&b, &up).is_some(), "{axis} {cos}");
+        assert!(s.intersect_through(&b, &down).is_some());
+    }
+    // A grid covers its cone, not the opposite direction.
+    let b = s.light_buffer(LIGHT, Vec3::NEG_Y, 0.6).expect("a buffer");
+    assert!(s.intersect_through(&b, &down).is_some());
+    assert!(s.intersect_through(&b, &up).is_none());
 }
 
 /// Non-finite directions have a cell or none, never a panic, and miss as the BVH does.
@@ -136,9 +196,6 @@ fn non_finite_directions_are_ordinary_inputs() {
         Vec3::new(0.0, -f32::MIN_POSITIVE, 0.0),
     ] {
         let ray = Ray::new(LIGHT, d);
-        assert!(same(
-            s.intersect_uncoloured_from(&b, &ray),
-            s.intersect_uncoloured(&ray)
-        ));
+        assert!(same(through(&s, &b, &ray), s.intersect_uncoloured(&ray)));
     }
 }
