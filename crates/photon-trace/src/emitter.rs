@@ -69,7 +69,7 @@ pub enum Aiming {
 }
 
 /// A cone (axis, cosine of the half-angle) holding all of `cones` (cosine -1: every
-/// direction); None without cones.
+/// direction, for which no buffer is built); None without cones.
 fn bounding_cone(cones: &[Cone]) -> Option<(Vec3, f64)> {
     if cones.is_empty() {
         return None;
@@ -86,10 +86,14 @@ fn bounding_cone(cones: &[Cone]) -> Option<(Vec3, f64)> {
 }
 
 /// A light's first hits go through a light buffer only when it emits at least this many
-/// photons, and [`BUFFER_PHOTONS_PER_TRIANGLE`] a triangle of the scene. The buffer's set-up is
-/// paid back (in instructions, against the BVH) after about 186k photons on `ring` (+38M of
-/// set-up, 204 fewer a photon), 232k on `sphere` (+201M, 865) and 300k on `cognac` (+472M,
-/// 1571): it grows with the cells the triangles cover more than with their number.
+/// photons, and [`BUFFER_PHOTONS_PER_TRIANGLE`] a triangle of the scene, in a scene traced in
+/// coherent order ([`crate::run::COHERENT_TRIANGLES`]). In photon order the cells are read at
+/// random: on `ring` a cube of six 128 x 128 grids (its cone is 85.8 degrees wide) ran 5.4%
+/// fewer instructions a photon but took 1.09x to 1.21x the CPU time (paired runs), with 6 more
+/// L1 data misses a photon. The buffer's set-up is paid back (in instructions, against the
+/// BVH) after about 210k photons on `sphere` (+201M of set-up, 964 fewer a photon) and 300k on
+/// `cognac` (+472M, 1571): it grows with the cells the triangles cover more than with their
+/// number.
 const BUFFER_MIN_PHOTONS: u64 = 250_000;
 
 /// See [`BUFFER_MIN_PHOTONS`]: a bound for scenes far larger than the canonical ones.
@@ -154,8 +158,10 @@ impl Emitter {
                     });
                     aim.with_map(map);
                 }
+                let triangles = scene.triangle_count();
                 let worth = n >= BUFFER_MIN_PHOTONS
-                    && n >= BUFFER_PHOTONS_PER_TRIANGLE * scene.triangle_count() as u64;
+                    && n >= BUFFER_PHOTONS_PER_TRIANGLE * triangles as u64
+                    && triangles >= crate::run::COHERENT_TRIANGLES;
                 let buffer = bounding_cone(aim.cones())
                     .filter(|_| worth && n > 0)
                     .and_then(|(axis, cos)| scene.light_buffer(light.position, axis, cos));

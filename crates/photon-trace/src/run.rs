@@ -15,7 +15,7 @@ use crate::rng::PhotonRng;
 use crate::sequence::Sequence;
 use crate::shard::Shard;
 use crate::stats::{Counts, LightStats, TraceStats};
-use crate::trace::{Caustic, Fate, trace_photon_from};
+use crate::trace::{Caustic, Fate, trace_photon, trace_photon_from};
 
 /// Photons per batch: traced in parallel, then written before the next batch starts.
 pub const BATCH: u64 = 1 << 16;
@@ -71,8 +71,11 @@ pub fn trace_range(
 /// Traces an emitted photon, its first hit through its light's buffer where it has one.
 #[inline]
 fn trace_emitted(scene: &Scene, emitter: &Emitter, e: &EmittedPhoton, rng: &mut PhotonRng) -> Fate {
-    let buffer = emitter.light_buffer(e.light);
-    trace_photon_from(scene, buffer, e.origin, e.direction, e.power, rng)
+    // Two copies of the tracer: without a buffer, its first-hit branch folds away.
+    match emitter.light_buffer(e.light) {
+        Some(b) => trace_photon_from(scene, Some(b), e.origin, e.direction, e.power, rng),
+        None => trace_photon(scene, e.origin, e.direction, e.power, rng),
+    }
 }
 
 /// Triangles from which a scene's photons are traced in [`coherent`] order: about 1 MiB of

@@ -7,10 +7,10 @@ use photon_trace::{Aiming, Emitter, Sequence, trace_photon, trace_photon_from};
 use scene::{Light, LightKind, Material, Scene};
 use test_kit::scenes::{floor, point_light, scene, smooth_sphere};
 
-/// A glass sphere over a floor, lit from above (a narrow cone) or from beside it (close by:
-/// a wide one, so a cube).
+/// A glass sphere of 18k triangles (enough for coherent order) over a floor, lit from above
+/// (a narrow cone) or from beside it (close by: a wide one, left to the BVH).
 fn scene_lit_from(light: Light) -> Scene {
-    let mut tris = smooth_sphere(Vec3::new(0.0, 1.0, 0.0), 0.8, 24, 48, 1, 1);
+    let mut tris = smooth_sphere(Vec3::new(0.0, 1.0, 0.0), 0.8, 96, 96, 1, 1);
     tris.extend(floor(5.0, 0.0, 0));
     let glass = Material::Dielectric {
         ior: 1.5,
@@ -35,17 +35,23 @@ fn first_hits_through_the_buffer_give_the_same_photons() {
         },
         ..point_light(Vec3::new(0.2, 5.0, 0.1), 10.0)
     };
-    for light in [
-        point_light(Vec3::new(0.1, 6.0, -0.2), 10.0),
-        point_light(Vec3::new(1.0, 1.2, 0.3), 10.0),
-        spot,
-    ] {
+    let lights = [
+        (point_light(Vec3::new(0.1, 6.0, -0.2), 10.0), true),
+        (spot, true),
+        (point_light(Vec3::new(0.85, 1.0, 0.0), 10.0), false),
+    ];
+    for (light, narrow) in lights {
         let s = scene_lit_from(light);
+        assert!(s.triangle_count() >= photon_trace::run::COHERENT_TRIANGLES);
         for aiming in [Aiming::Projected, Aiming::Cones, Aiming::Uniform] {
             // Enough photons for the emitter to build the buffer.
             let emitter = Emitter::new(&s, 1_000_000, aiming, Sequence::R2);
             let buffer = emitter.light_buffer(0);
-            assert!(buffer.is_some(), "{aiming:?}");
+            assert_eq!(
+                buffer.is_some(),
+                narrow && aiming != Aiming::Uniform,
+                "{aiming:?}"
+            );
             let emission = emitter.seeded(3);
             let mut stored = 0;
             for k in 0..20_000 {

@@ -1,7 +1,7 @@
 //! The light buffer of Haines and Greenberg ("The light buffer: a shadow-testing accelerator",
 //! IEEE CG&A 6(9), 1986): grids of direction cells around a point light, each cell listing the
-//! triangles that a ray from the light through it can meet, nearest first. One grid faces the
-//! cone the light emits its photons into when that cone is narrow; otherwise six make a cube.
+//! triangles that a ray from the light through it can meet, nearest first; here one grid,
+//! facing the cone the light emits its photons into.
 //!
 //! Every photon's first ray leaves its light, so its closest hit is the closest of its cell's
 //! list: tested in order of the triangles' distance from the light, it stops at the first
@@ -25,21 +25,13 @@ use crate::watertight::intersect_soa;
 /// of about 1e-7 in the projection and the cell lookup.
 const WIDEN: f64 = 1e-4;
 
-/// The widest cone one grid is built for (half-angle 60 degrees: tangents up to 1.73); a wider
-/// one gets a cube.
+/// The widest cone a buffer is built for (half-angle 60 degrees: tangents up to 1.73).
 pub const MIN_COS: f64 = 0.5;
 
 /// Cells along each edge of the grid facing a cone. On `sphere` (65k triangles), against the
 /// BVH: 128 gave 6.9 triangle tests a first ray, 256 gave 4.4 and 512 3.2, but 512 quadruples
 /// the set-up.
 pub const RESOLUTION: u32 = 256;
-
-/// Cells along each edge of a cube's faces. On `ring`: 128 gave 5.0 triangle tests a first
-/// ray and 256 3.4, but 256 cost three times the set-up for a third of the gain.
-pub const CUBE_RESOLUTION: u32 = 128;
-
-/// Per cube face (the major axis m): the axes of the face's two tangents.
-const FACE_AXES: [(usize, usize); 3] = [(1, 2), (2, 0), (0, 1)];
 
 /// The most entries a buffer holds (128 MiB); a scene that would need more (huge triangles
 /// covering most cells, or tens of millions in the cone) keeps the BVH for its first rays.
@@ -61,11 +53,9 @@ struct Entry {
 #[derive(Clone)]
 pub struct LightBuffer {
     origin: Vec3,
-    /// One grid facing the cone (`frame`: tangent directions u, v and the cone's axis w), or
-    /// a cube of six around the light (`frame` unused).
-    cube: bool,
+    /// The grid's plane: tangent directions u, v and the cone's axis w.
     frame: [Vec3; 3],
-    /// A grid spans tangents u / w and v / w in [-extent, extent] (1 on a cube's faces).
+    /// The grid spans tangents u / w and v / w in [-extent, extent].
     extent: f32,
     resolution: u32,
     /// Where each cell's entries start (R^2 + 1 offsets).
@@ -116,9 +106,8 @@ impl Polygon {
 impl LightBuffer {
     /// The buffer of the light at `origin` (world) for the directions of the cone around
     /// `axis` of half-angle cosine `cos_half_angle`, over `triangles` (BVH order, BVH units:
-    /// world times `scale`): one grid of [`RESOLUTION`] cells a side facing the cone, or for
-    /// a cone wider than [`MIN_COS`] allows (or no cone: a NaN cosine) a cube of six grids of
-    /// [`CUBE_RESOLUTION`]. None past [`MAX_ENTRIES`].
+    /// world times `scale`): a grid of [`RESOLUTION`] cells a side facing the cone. None for a
+    /// cone wider than [`MIN_COS`] allows (or a NaN cosine), or past [`MAX_ENTRIES`].
     pub(crate) fn build(
         origin: Vec3,
         axis: Vec3,
@@ -127,40 +116,20 @@ impl LightBuffer {
         scale: f32,
     ) -> Option<LightBuffer> {
         let axis = axis.as_dvec3().normalize_or_zero();
-        let cube = !(MIN_COS..=1.0).contains(&cos_half_angle) || axis == DVec3::ZERO;
-        let r = if cube { CUBE_RESOLUTION } else { RESOLUTION };
+        if !(MIN_COS..=1.0).contains(&cos_half_angle) || axis == DVec3::ZERO {
+            return None;
+        }
+        let r = RESOLUTION;
         let light = (origin * scale).as_dvec3();
-        let (frame, extent) = if cube {
-            ([DVec3::X, DVec3::Y, DVec3::Z], 1.0f32)
-        } else {
-            // A little wider than the cone, so its edge directions fall inside the grid.
-            let sin = (1.0 - cos_half_angle * cos_half_angle).max(0.0).sqrt();
-            let (u, v) = axis.any_orthonormal_pair();
-            ([u, v, axis], ((sin / cos_half_angle) * 1.01 + 1e-3) as f32)
-        };
-        let grids: Vec<Grid> = if cube {
-            (0..6)
-                .map(|face| {
-                    let (m, s) = (face / 2, if face % 2 == 0 { 1.0 } else { -1.0 });
-                    let (ua, va) = FACE_AXES[m];
-                    let unit = |a: usize| {
-                        DVec3::from_array(std::array::from_fn(|i| (i == a) as u8 as f64))
-                    };
-                    Grid {
-                        frame: [unit(ua), unit(va), unit(m) * s],
-                        extent: 1.0,
-                        r,
-                        first: face as u32 * r * r,
-                    }
-                })
-                .collect()
-        } else {
-            vec![Grid {
-                frame,
-                extent: extent as f64,
-                r,
-                first: 0,
-            }]
+        // A little wider than the cone, so its edge directions fall inside the grid.
+        let sin = (1.0 - cos_half_angle * cos_half_angle).max(0.0).sqrt();
+        let extent = ((sin / cos_half_angle) * 1.01 + 1e-3) as f32;
+        let (u, v) = axis.any_orthonormal_pair();
+        let frame = [u, v, axis];
+        let grid = Grid {
+            frame,
+            extent: extent as f64,
+            r,
         };
         // Nearest first (non-negative floats order as their bits), then by index: a cell's
         // list is the triangles covering it in this order.
@@ -192,9 +161,7 @@ impl LightBuffer {
                     let t = &triangles[i as usize];
                     let p = [0, 1, 2].map(|k| t.tri.vertex(k).as_dvec3() - light);
                     let before = out.len();
-                    for grid in &grids {
-                        grid.covered_cells(p, |cell| out.push((cell, rank)));
-                    }
+                    grid.covered_cells(p, |cell| out.push((cell, rank)));
                     total.fetch_add(out.len() - before, Ordering::Relaxed);
                 }
                 out
@@ -205,7 +172,7 @@ impl LightBuffer {
         }
         let covered = || chunks.iter().flatten();
         // A counting sort by cell keeps each cell's entries in the order above.
-        let count = grids.len() * (r as usize) * (r as usize);
+        let count = (r as usize) * (r as usize);
         let mut start = vec![0u32; count + 1];
         for &(c, _) in covered() {
             start[c as usize + 1] += 1;
@@ -231,7 +198,6 @@ impl LightBuffer {
         }
         Some(LightBuffer {
             origin,
-            cube,
             frame: frame.map(|a| a.as_vec3()),
             extent,
             resolution: r,
@@ -250,30 +216,11 @@ impl LightBuffer {
         self.entries.len()
     }
 
-    /// The cell of direction `d`, None outside the grid. On a cube: the face of the largest
-    /// component (x before y before z on ties), then the tangents on it.
+    /// The cell of direction `d`, None outside the grid.
     #[inline]
     fn cell_of(&self, d: Vec3) -> Option<usize> {
-        let (face, w, a, b) = if self.cube {
-            let m = d.abs();
-            let major = if m.x >= m.y && m.x >= m.z {
-                0
-            } else if m.y >= m.z {
-                1
-            } else {
-                2
-            };
-            let (ua, va) = FACE_AXES[major];
-            (
-                2 * major + (d[major] < 0.0) as usize,
-                m[major],
-                d[ua],
-                d[va],
-            )
-        } else {
-            let f = &self.frame;
-            (0, d.dot(f[2]), d.dot(f[0]), d.dot(f[1]))
-        };
+        let f = &self.frame;
+        let (w, a, b) = (d.dot(f[2]), d.dot(f[0]), d.dot(f[1]));
         let (a, b) = (a / w, b / w);
         // Written so that NaN is outside.
         if !(w > 0.0 && a.abs() <= self.extent && b.abs() <= self.extent) {
@@ -289,7 +236,7 @@ impl LightBuffer {
                 .clamp(0.0, top)
                 .to_int_unchecked::<u32>()
         } as usize;
-        Some((face * r + q(b)) * r + q(a))
+        Some(q(b) * r + q(a))
     }
 
     /// Closest hit of `ray` (leaving [`LightBuffer::origin`]) as [`bvh::closest_uv`] gives it;
@@ -329,8 +276,6 @@ struct Grid {
     frame: [DVec3; 3],
     extent: f64,
     r: u32,
-    /// The index of its first cell in the buffer.
-    first: u32,
 }
 
 impl Grid {
@@ -400,7 +345,7 @@ impl Grid {
                 if separable && separated(flat, area, cell_lo, cell_hi) {
                     continue;
                 }
-                add(self.first + row * self.r + col);
+                add(row * self.r + col);
             }
         }
     }

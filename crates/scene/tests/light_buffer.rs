@@ -58,38 +58,31 @@ fn buffer(s: &Scene) -> LightBuffer {
     s.light_buffer(LIGHT, axis, cos).expect("a buffer")
 }
 
-/// The cube of every direction.
-fn cube(s: &Scene) -> LightBuffer {
-    s.light_buffer(LIGHT, Vec3::Y, -1.0).expect("a buffer")
-}
-
 #[test]
 fn first_hits_are_the_bvh_hits() {
     let s = sphere_scene();
     let (axis, cos) = cone();
-    for (b, spread) in [(buffer(&s), 0.35), (cube(&s), 4.0)] {
-        assert!(b.entries() > s.triangle_count());
-        let mut rng = Rng(7);
-        let (mut inside, mut covered) = (0, 0);
-        for _ in 0..40_000 {
-            // Directions around the cone's axis, some beyond the grid (left to the BVH); all
-            // around the light for the cube.
-            let d = (axis + spread * rng.dir()).normalize();
-            let ray = Ray::new(LIGHT, d);
-            inside += (d.dot(axis) as f64 >= cos) as u32;
-            covered += s.intersect_through(&b, &ray).is_some() as u32;
-            assert!(
-                same(through(&s, &b, &ray), s.intersect_uncoloured(&ray)),
-                "direction {d}"
-            );
-        }
-        assert!(covered >= inside, "{covered} covered, {inside} in the cone");
-        if spread > 1.0 {
-            assert_eq!(covered, 40_000, "the cube covers every direction");
-        } else {
-            assert!(inside > 10_000, "{inside} of 40000 in the cone");
-        }
+    let b = buffer(&s);
+    assert!(b.entries() > s.triangle_count());
+    let mut rng = Rng(7);
+    let (mut inside, mut covered) = (0, 0);
+    for _ in 0..40_000 {
+        // Directions around the cone's axis, some beyond the grid (left to the BVH).
+        let d = (axis + 0.35 * rng.dir()).normalize();
+        let ray = Ray::new(LIGHT, d);
+        inside += (d.dot(axis) as f64 >= cos) as u32;
+        covered += s.intersect_through(&b, &ray).is_some() as u32;
+        assert!(
+            same(through(&s, &b, &ray), s.intersect_uncoloured(&ray)),
+            "direction {d}"
+        );
     }
+    assert!(inside > 10_000, "{inside} of 40000 in the cone");
+    assert!(covered >= inside, "{covered} covered, {inside} in the cone");
+    assert!(
+        covered < 40_000,
+        "{covered}: directions beyond the grid go to the BVH"
+    );
 }
 
 /// Rays through the vertices and edge midpoints, where rounding decides which triangle is
@@ -97,48 +90,19 @@ fn first_hits_are_the_bvh_hits() {
 #[test]
 fn rays_through_vertices_and_edges_find_the_same_triangle() {
     let s = sphere_scene();
-    for b in [buffer(&s), cube(&s)] {
-        let mut rays = 0;
-        for p in s.triangle_positions() {
-            for q in [p[0], p[1], p[2], 0.5 * (p[0] + p[1]), 0.5 * (p[1] + p[2])] {
-                let ray = Ray::new(LIGHT, (q - LIGHT).normalize());
-                rays += 1;
-                assert!(
-                    same(through(&s, &b, &ray), s.intersect_uncoloured(&ray)),
-                    "towards {q}"
-                );
-            }
-        }
-        assert!(rays > 10_000);
-    }
-}
-
-/// Directions exactly on the cube's face boundaries (two or three equal components).
-#[test]
-fn directions_between_cube_faces_find_the_same_triangle() {
-    let s = sphere_scene();
-    let b = cube(&s);
-    let mut rng = Rng(5);
-    for _ in 0..5000 {
-        let x = 0.2 + rng.next_f32();
-        let signs = [0, 1, 2].map(|_| if rng.next_f32() < 0.5 { -1.0 } else { 1.0 });
-        let y = if rng.next_f32() < 0.5 {
-            x
-        } else {
-            rng.next_f32() * x
-        };
-        for d in [
-            Vec3::new(signs[0] * x, signs[1] * x, signs[2] * y),
-            Vec3::new(signs[0] * y, signs[1] * x, signs[2] * x),
-            Vec3::new(signs[0] * x, signs[1] * y, signs[2] * x),
-        ] {
-            let ray = Ray::new(LIGHT, d.normalize());
+    let b = buffer(&s);
+    let mut rays = 0;
+    for p in s.triangle_positions() {
+        for q in [p[0], p[1], p[2], 0.5 * (p[0] + p[1]), 0.5 * (p[1] + p[2])] {
+            let ray = Ray::new(LIGHT, (q - LIGHT).normalize());
+            rays += 1;
             assert!(
                 same(through(&s, &b, &ray), s.intersect_uncoloured(&ray)),
-                "direction {d}"
+                "towards {q}"
             );
         }
     }
+    assert!(rays > 10_000);
 }
 
 #[test]
@@ -162,26 +126,25 @@ fn other_origins_and_bounded_rays_go_as_through_the_bvh() {
     }
 }
 
-/// Wider cones than a grid can face, a zero axis or a NaN cosine: a cube.
+/// Cones wider than a grid can face, a zero axis or a NaN cosine: no buffer.
 #[test]
-fn wide_or_degenerate_cones_get_a_cube() {
+fn wide_or_degenerate_cones_get_no_buffer() {
     let s = sphere_scene();
-    let down = Ray::new(LIGHT, Vec3::new(0.0, -1.0, 0.0));
-    let up = Ray::new(LIGHT, Vec3::Y);
     for (axis, cos) in [
         (Vec3::NEG_Y, 0.4),
         (Vec3::ZERO, 0.9),
         (Vec3::NEG_Y, f64::NAN),
         (Vec3::NEG_Y, -1.0),
     ] {
-        let b = s.light_buffer(LIGHT, axis, cos).expect("a buffer");
-        assert!(s.intersect_through(&b, &up).is_some(), "{axis} {cos}");
-        assert!(s.intersect_through(&b, &down).is_some());
+        assert!(s.light_buffer(LIGHT, axis, cos).is_none(), "{axis} {cos}");
     }
     // A grid covers its cone, not the opposite direction.
     let b = s.light_buffer(LIGHT, Vec3::NEG_Y, 0.6).expect("a buffer");
-    assert!(s.intersect_through(&b, &down).is_some());
-    assert!(s.intersect_through(&b, &up).is_none());
+    assert!(
+        s.intersect_through(&b, &Ray::new(LIGHT, Vec3::NEG_Y))
+            .is_some()
+    );
+    assert!(s.intersect_through(&b, &Ray::new(LIGHT, Vec3::Y)).is_none());
 }
 
 /// Non-finite directions have a cell or none, never a panic, and miss as the BVH does.
