@@ -259,7 +259,7 @@ impl LightBuffer {
             if e.near > best.1 {
                 break;
             }
-            // SAFETY of the index: entries were built from `triangles`' own indices.
+            // In range: the entries were built from `triangles`' own indices.
             let tri = &triangles[e.triangle as usize].tri;
             if let Some(h) = intersect_soa(&space, tri, bvh::T_MIN, best.1)
                 && (h.t < best.1 || (h.t == best.1 && e.triangle < best.0))

@@ -264,8 +264,8 @@ impl Scene {
     }
 
     /// The light buffer of a light at `position` for the directions of the cone around `axis`
-    /// of half-angle cosine `cos_half_angle` (see [`LightBuffer`]; a NaN cosine: all
-    /// directions). None when it would be too large.
+    /// of half-angle cosine `cos_half_angle` (see [`LightBuffer`]). None for a cone wider than
+    /// [`crate::light_buffer::MIN_COS`] allows (or a NaN cosine), or one too large to hold.
     pub fn light_buffer(
         &self,
         position: Vec3,
