@@ -4,25 +4,13 @@
 use glam::Vec3;
 use photon_trace::rng::PhotonRng;
 use photon_trace::{Aiming, Emitter, Sequence, trace_photon, trace_photon_from};
-use scene::{Light, LightKind, Material, Scene};
-use test_kit::scenes::{floor, point_light, scene, smooth_sphere};
+use scene::{Light, LightKind, Scene};
+use test_kit::scenes::{glass_sphere_on_floor, point_light};
 
 /// A glass sphere of 18k triangles (enough for coherent order) over a floor, lit from above
 /// (a narrow cone) or from beside it (close by: a wide one, left to the BVH).
 fn scene_lit_from(light: Light) -> Scene {
-    let mut tris = smooth_sphere(Vec3::new(0.0, 1.0, 0.0), 0.8, 96, 96, 1, 1);
-    tris.extend(floor(5.0, 0.0, 0));
-    let glass = Material::Dielectric {
-        ior: 1.5,
-        absorption: Vec3::ZERO,
-        priority: 0,
-    };
-    scene(
-        tris,
-        vec![Material::Lambert { albedo: Vec3::ONE }, glass],
-        vec![light],
-        vec![],
-    )
+    glass_sphere_on_floor(96, 96, light)
 }
 
 #[test]

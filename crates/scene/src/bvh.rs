@@ -73,8 +73,7 @@ pub fn normalising_scale(m: f32) -> f32 {
 /// (-0 + 0 = +0), so that both tests take one sign for each axis.
 #[inline]
 fn prepare(ray: &Ray, scale: f32) -> (RaySpace, BoxRay) {
-    let origin = Vec3A::from(ray.origin) * scale;
-    let direction = Vec3A::from(ray.direction) + Vec3A::ZERO;
+    let (origin, direction) = bvh_ray(ray, scale);
     (
         RaySpace::new(origin, direction),
         BoxRay::new(origin, direction, ray.t_max * scale),
@@ -84,7 +83,14 @@ fn prepare(ray: &Ray, scale: f32) -> (RaySpace, BoxRay) {
 /// The watertight test's frame of [`prepare`] alone.
 #[inline]
 pub(crate) fn ray_space(ray: &Ray, scale: f32) -> RaySpace {
-    RaySpace::new(
+    let (origin, direction) = bvh_ray(ray, scale);
+    RaySpace::new(origin, direction)
+}
+
+/// Origin and direction in BVH coordinates, without negative zeros in the direction.
+#[inline]
+fn bvh_ray(ray: &Ray, scale: f32) -> (Vec3A, Vec3A) {
+    (
         Vec3A::from(ray.origin) * scale,
         Vec3A::from(ray.direction) + Vec3A::ZERO,
     )

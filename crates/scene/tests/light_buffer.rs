@@ -1,27 +1,15 @@
 //! The light buffer finds the first hits the BVH finds (see `scene::light_buffer`).
 
 use glam::Vec3;
-use scene::{Hit, LightBuffer, Material, Ray, Scene};
+use scene::{Hit, LightBuffer, Ray, Scene};
 use test_kit::Rng;
-use test_kit::scenes::{floor, point_light, scene, smooth_sphere};
+use test_kit::scenes::{glass_sphere_on_floor, point_light};
 
 const LIGHT: Vec3 = Vec3::new(0.3, 4.0, -0.2);
 
 /// A glass sphere of 4k triangles over a floor, and a light above.
 fn sphere_scene() -> Scene {
-    let mut tris = smooth_sphere(Vec3::new(0.0, 1.0, 0.0), 0.8, 32, 64, 1, 1);
-    tris.extend(floor(5.0, 0.0, 0));
-    let glass = Material::Dielectric {
-        ior: 1.5,
-        absorption: Vec3::ZERO,
-        priority: 0,
-    };
-    scene(
-        tris,
-        vec![Material::Lambert { albedo: Vec3::ONE }, glass],
-        vec![point_light(LIGHT, 1.0)],
-        vec![],
-    )
+    glass_sphere_on_floor(32, 64, point_light(LIGHT, 1.0))
 }
 
 /// The first hit as the tracer finds it: through the buffer where it covers the ray.

@@ -127,3 +127,21 @@ pub fn scene(
     Scene::from_triangles(Path::new("test"), tris, materials, lights, cameras)
         .expect("a test scene")
 }
+
+/// A glass sphere (radius 0.8 at height 1, `rings` x `segments`, material 1) over a white
+/// Lambertian floor 10 wide (material 0), lit by `light`.
+pub fn glass_sphere_on_floor(rings: u32, segments: u32, light: Light) -> Scene {
+    let mut tris = smooth_sphere(Vec3::new(0.0, 1.0, 0.0), 0.8, rings, segments, 1, 1);
+    tris.extend(floor(5.0, 0.0, 0));
+    let glass = Material::Dielectric {
+        ior: 1.5,
+        absorption: Vec3::ZERO,
+        priority: 0,
+    };
+    scene(
+        tris,
+        vec![Material::Lambert { albedo: Vec3::ONE }, glass],
+        vec![light],
+        vec![],
+    )
+}
