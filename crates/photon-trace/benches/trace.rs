@@ -7,8 +7,9 @@
 //! measure the other jobs), so 2 threads show the cost of parallelism, not the speed-up.
 //!
 //! A second baseline replays the very rays the tracer casts (recorded from the same photons, in
-//! the order it casts them) through the raw query: `rays/photon` and `efficiency` (the replay's time over the tracing
-//! time for the same photons) say how close tracing is to pure ray casting.
+//! the order it casts them) through the raw query, first rays through the light buffer where
+//! the tracer finds them through one: `rays/photon` and `efficiency` (the replay's time over
+//! the tracing time for the same photons) say how close tracing is to pure ray casting.
 //!
 //! `cargo bench -p photon-trace --bench trace` (scenes from scenes/; PHOTONS=N to change the
 //! photons per measurement).
@@ -91,10 +92,13 @@ fn photon_rate(scene: &Scene, n: u64, aiming: Aiming) -> (f64, u64) {
     (n as f64 / cpu, counts.stored)
 }
 
+/// A recorded ray, with the light whose buffer the tracer found it through (a photon's first
+/// ray, when its light has a buffer).
+type Recorded = (Ray, Option<usize>);
+
 /// The rays the tracer casts for photons 0..n (seed 1, as in `photon_rate`), in the order it
 /// casts them: by photon, the photons of each block in coherent order where the tracer uses it.
-fn record_rays(scene: &Scene, n: u64, aiming: Aiming) -> Vec<Ray> {
-    let emitter = Emitter::new(scene, n, aiming, Sequence::R2);
+fn record_rays(scene: &Scene, emitter: &Emitter, n: u64) -> Vec<Recorded> {
     let emission = emitter.seeded(1);
     let mut rays = Vec::new();
     let mut block = Vec::new();
@@ -115,23 +119,33 @@ fn record_rays(scene: &Scene, n: u64, aiming: Aiming) -> Vec<Ray> {
         }
         block.sort_unstable_by_key(|&(key, ..)| key);
         for (_, e, rng) in &mut block {
+            let mut first = emitter.light_buffer(e.light).map(|_| e.light);
             trace_photon_observed(scene, e.origin, e.direction, e.power, rng, &mut |r| {
-                rays.push(*r)
+                rays.push((*r, first.take()))
             });
         }
     }
     rays
 }
 
-/// Raw closest-hit rays per CPU-second over recorded rays (replayed 3 times: they are few).
-fn replay_rate(scene: &Scene, rays: &[Ray]) -> f64 {
+/// Raw closest-hit rays per CPU-second over recorded rays (replayed 3 times: they are few),
+/// each through what the tracer used for it: its light's buffer or the BVH.
+fn replay_rate(scene: &Scene, emitter: &Emitter, rays: &[Recorded]) -> f64 {
     let (hits, _, cpu) = timed(|| {
         (0..3)
             .map(|_| {
                 rays.par_chunks(4096)
                     .map(|c| {
                         c.iter()
-                            .map(|r| scene.intersect_raw(r).is_some() as u64)
+                            .map(|(r, light)| {
+                                let through = light
+                                    .and_then(|l| emitter.light_buffer(l))
+                                    .and_then(|b| scene.intersect_raw_through(b, r));
+                                match through {
+                                    Some(hit) => hit.is_some() as u64,
+                                    None => scene.intersect_raw(r).is_some() as u64,
+                                }
+                            })
                             .sum::<u64>()
                     })
                     .sum::<u64>()
@@ -177,7 +191,10 @@ fn main() {
         };
         for aiming in [Aiming::Cones, Aiming::Projected] {
             let recorded = photons.min(200_000);
-            let rays = record_rays(&scene, recorded, aiming);
+            // Emitted for `photons`, as `photon_rate` does: the light buffer is built (or
+            // not) as for the traced run, and the replay uses it where the tracer does.
+            let emitter = Emitter::new(&scene, photons, aiming, Sequence::R2);
+            let rays = record_rays(&scene, &emitter, recorded);
             let per_photon = rays.len() as f64 / recorded as f64;
             for threads in [1, 2] {
                 let pool = rayon::ThreadPoolBuilder::new()
@@ -190,7 +207,7 @@ fn main() {
                     let raw = ray_rate(&scene, photons, false);
                     let full = ray_rate(&scene, photons, true);
                     let (traced, stored) = photon_rate(&scene, photons, aiming);
-                    let replay = replay_rate(&scene, &rays);
+                    let replay = replay_rate(&scene, &emitter, &rays);
                     // The ratio is against the raw closest-hit rate (the stricter baseline).
                     println!(
                         "{name:<8} {:<9} {threads:>3} {raw:>11.0} {full:>11.0} {traced:>11.0} {:>6.2} {replay:>11.0} {per_photon:>6.2} {:>6.2} {:>11.0}",

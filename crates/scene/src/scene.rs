@@ -297,6 +297,23 @@ impl Scene {
         bvh::closest(&g.tree, &g.triangles, g.scale, ray)
     }
 
+    /// [`Scene::intersect_raw`] through `buffer` (see [`Scene::intersect_through`]): None for
+    /// a ray the buffer does not cover. The benchmarks replay first rays with it where the
+    /// tracer casts them through a buffer.
+    #[inline]
+    pub fn intersect_raw_through(
+        &self,
+        buffer: &LightBuffer,
+        ray: &Ray,
+    ) -> Option<Option<(u32, f32)>> {
+        if ray.origin != buffer.origin() {
+            return None;
+        }
+        let g = &self.geometry;
+        let found = buffer.closest(&g.triangles, g.scale, ray)?;
+        Some(found.map(|(id, t, _)| (id, t)))
+    }
+
     /// The material of the closest hit with t in (0, ray.t_max), without the hit record:
     /// what a probe of what the light sees needs.
     #[inline]

@@ -64,6 +64,12 @@ fn first_hits_are_the_bvh_hits() {
             same(through(&s, &b, &ray), s.intersect_uncoloured(&ray)),
             "direction {d}"
         );
+        // The raw query (the benchmarks' replay) covers the same rays, with the same hits.
+        let raw = s.intersect_raw_through(&b, &ray);
+        assert_eq!(raw.is_some(), s.intersect_through(&b, &ray).is_some());
+        if let Some(hit) = raw {
+            assert_eq!(hit, s.intersect_raw(&ray), "direction {d}");
+        }
     }
     assert!(inside > 10_000, "{inside} of 40000 in the cone");
     assert!(covered >= inside, "{covered} covered, {inside} in the cone");
