@@ -4,6 +4,12 @@
 //! Decoding returns the centre of the cell, so the angular error is at most about half the
 //! cell diagonal: |d_theta| <= pi/512, |d_phi| * sin(theta) <= pi/256, about 0.79 degrees;
 //! the test below measures it over the whole sphere and asserts <= 0.8 degrees.
+//!
+//! Encoding finds the cell by comparing with the cells' edges (cosines of the theta edges;
+//! for phi, tangents of the edges within an octant) instead of calling `acos` and `atan2`:
+//! the libm calls were about 4% of the photon tracer's time on `ring`. The cell is the one
+//! `floor(theta * 256 / pi)` and `floor((phi + pi) * 128 / pi)` give in exact arithmetic, up to
+//! the f32 rounding of the edges and of one ratio.
 
 use std::f32::consts::PI;
 use std::sync::LazyLock;
@@ -16,6 +22,31 @@ struct Tables {
     cos_phi: [f32; 256],
     sin_phi: [f32; 256],
 }
+
+/// The cells' edges, rounded to f32 (rounding keeps their order).
+struct Edges {
+    /// cos(k pi / 256) for k = 1 to 255 at index k, decreasing; +infinity at index 0.
+    cos_theta: [f32; 256],
+    /// tan(j pi / 128) for j = 0 to 32 (0 to 1: the edges of an octant of phi), increasing;
+    /// +infinity beyond.
+    tan_phi: [f32; 64],
+}
+
+static EDGES: LazyLock<Edges> = LazyLock::new(|| {
+    let mut e = Edges {
+        cos_theta: [f32::INFINITY; 256],
+        tan_phi: [f32::INFINITY; 64],
+    };
+    for k in 1..256 {
+        e.cos_theta[k] = (k as f64 * std::f64::consts::PI / 256.0).cos() as f32;
+    }
+    for j in 0..=32 {
+        e.tan_phi[j] = (j as f64 * std::f64::consts::PI / 128.0).tan() as f32;
+    }
+    // Exact ends: tan(pi / 4) in f64 is 0.9999999999999999.
+    e.tan_phi[32] = 1.0;
+    e
+});
 
 static TABLES: LazyLock<Tables> = LazyLock::new(|| {
     let mut t = Tables {
@@ -38,6 +69,71 @@ static TABLES: LazyLock<Tables> = LazyLock::new(|| {
 
 /// Quantises a unit vector to (theta, phi) bytes. Non-finite input gives some valid bytes.
 pub fn encode_direction(d: Vec3) -> (u8, u8) {
+    if !(d.is_finite() && (d.x != 0.0 || d.y != 0.0)) {
+        // The poles (where atan2's signed zeros decide phi) and non-finite input.
+        return encode_direction_libm(d);
+    }
+    let e = &*EDGES;
+    (theta_cell(e, d.z), phi_cell(e, d.x, d.y))
+}
+
+/// The theta cell of `z` = cos(theta): the number of edges k pi / 256 (k from 1 to 255) that
+/// theta is at or past, i.e. of edge cosines at or above z (a binary search: they decrease).
+#[inline]
+fn theta_cell(e: &Edges, z: f32) -> u8 {
+    let mut k = 0;
+    for step in [128, 64, 32, 16, 8, 4, 2, 1] {
+        if e.cos_theta[k + step] >= z {
+            k += step;
+        }
+    }
+    k as u8
+}
+
+/// The phi cell of the azimuth of (x, y), not both zero: `floor((phi + pi) / (pi / 128))`
+/// mod 256, where phi + pi is the angle of (-x, -y) in [0, 2 pi). That angle is reduced to
+/// its quadrant (64 cells each) and to the angle beta = atan(r), r in [0, 1], from the
+/// quadrant's nearer side; the cells within the quadrant are then counted from the edges'
+/// tangents.
+#[inline]
+fn phi_cell(e: &Edges, x: f32, y: f32) -> u8 {
+    let (px, py) = (-x, -y);
+    // Rotated into the first quadrant (a >= 0, b >= 0), by quarter turns.
+    let (quadrant, a, b) = match (px >= 0.0, py >= 0.0) {
+        (true, true) => (0u32, px, py),
+        (false, true) => (1, py, -px),
+        (false, false) => (2, -px, -py),
+        (true, false) => (3, -py, px),
+    };
+    let within = if b <= a {
+        // Angle beta = atan(b / a) from the quadrant's start: cells floor(beta / w), the
+        // edges j w (j from 1 to 32) at or below beta.
+        let r = b / a;
+        let mut j = 0;
+        for step in [32, 16, 8, 4, 2, 1] {
+            if e.tan_phi[j + step] <= r {
+                j += step;
+            }
+        }
+        j as u32
+    } else {
+        // Angle pi / 2 - beta, beta = atan(a / b): cells 64 - ceil(beta / w), the edges j w
+        // (j from 0 to 31) strictly below beta.
+        let r = a / b;
+        let mut j = 0;
+        for step in [32, 16, 8, 4, 2, 1] {
+            if e.tan_phi[j + step] < r {
+                j += step;
+            }
+        }
+        64 - ((e.tan_phi[0] < r) as u32 + j as u32)
+    };
+    ((quadrant * 64 + within) & 255) as u8
+}
+
+/// [`encode_direction`] through `acos` and `atan2` in f32, as it was computed before the
+/// edge tables (and still is at the poles and for non-finite input).
+fn encode_direction_libm(d: Vec3) -> (u8, u8) {
     let theta = d.z.clamp(-1.0, 1.0).acos();
     let phi = d.y.atan2(d.x);
     // `as u8` saturates (and maps NaN to 0); phi = +pi wraps to the -pi cell.
@@ -101,6 +197,102 @@ mod tests {
         assert!(worst <= 0.8, "worst angular error {worst} degrees");
         // Also not trivially small: the cells really are about 0.7 x 1.4 degrees.
         assert!(worst > 0.5, "worst angular error {worst} degrees");
+    }
+
+    /// The cells in exact arithmetic (f64 angles of the f32 input), and how far the input is
+    /// from the nearest theta edge (in cos theta) and phi edge (in radians).
+    fn exact_cells(d: Vec3) -> ((u8, u8), f64, f64) {
+        use std::f64::consts::PI;
+        let (x, y, z) = (d.x as f64, d.y as f64, (d.z as f64).clamp(-1.0, 1.0));
+        let theta = z.acos();
+        let psi = (-y).atan2(-x).rem_euclid(2.0 * PI);
+        let t = ((theta * 256.0 / PI).floor() as u32).min(255) as u8;
+        let p = ((psi * 128.0 / PI).floor() as u32 & 255) as u8;
+        let dz = (0..=256)
+            .map(|k| (z - (k as f64 * PI / 256.0).cos()).abs())
+            .fold(f64::INFINITY, f64::min);
+        let w = PI / 128.0;
+        let dpsi = (psi - (psi / w).round() * w).abs();
+        ((t, p), dz, dpsi)
+    }
+
+    /// Directions over the whole sphere: a Fibonacci sphere, points on and near the phi
+    /// edges, the seam and the axes' planes.
+    fn directions() -> Vec<Vec3> {
+        let mut out = Vec::new();
+        let n = 300_000;
+        let golden = std::f64::consts::PI * (3.0 - 5f64.sqrt());
+        for i in 0..n {
+            let z = 1.0 - 2.0 * (i as f64 + 0.5) / n as f64;
+            let r = (1.0 - z * z).sqrt();
+            let a = golden * i as f64;
+            out.push(Vec3::new(
+                (r * a.cos()) as f32,
+                (r * a.sin()) as f32,
+                z as f32,
+            ));
+        }
+        for j in 0..256 {
+            for off in [-1e-5, 0.0, 1e-5] {
+                let a = j as f64 * std::f64::consts::PI / 128.0 + off;
+                for z in [-0.7, 0.0, 0.3, 0.999] {
+                    let r = (1.0f64 - z * z).sqrt();
+                    out.push(Vec3::new(
+                        (r * a.cos()) as f32,
+                        (r * a.sin()) as f32,
+                        z as f32,
+                    ));
+                }
+            }
+        }
+        for v in [1.0f32, -1.0, 0.5, -0.25] {
+            for z in [0.0f32, 0.5, -0.9] {
+                out.extend([
+                    Vec3::new(v, 0.0, z),
+                    Vec3::new(v, -0.0, z),
+                    Vec3::new(0.0, v, z),
+                    Vec3::new(-0.0, v, z),
+                    Vec3::new(v, v, z),
+                    Vec3::new(v, -v, z),
+                ]);
+            }
+        }
+        out
+    }
+
+    /// The edge tables give the exact cell except within rounding of an edge, where they
+    /// give a neighbour; the libm formula, used before, agrees with them but for such cases.
+    #[test]
+    fn cells_are_the_exact_ones_but_at_the_edges_and_match_the_libm_formula() {
+        let (mut theta_edge, mut phi_edge, mut differ) = (0, 0, 0);
+        let all = directions();
+        for &d in &all {
+            let (t, p) = encode_direction(d);
+            let ((et, ep), dz, dpsi) = exact_cells(d);
+            if t != et {
+                assert!(
+                    dz < 2e-7 && t.abs_diff(et) == 1,
+                    "{d}: theta cell {t}, exact {et}"
+                );
+                theta_edge += 1;
+            }
+            if p != ep {
+                let neighbours = p.wrapping_sub(ep) == 1 || ep.wrapping_sub(p) == 1;
+                assert!(dpsi < 1e-6 && neighbours, "{d}: phi cell {p}, exact {ep}");
+                phi_edge += 1;
+            }
+            let (lt, lp) = encode_direction_libm(d);
+            if (lt, lp) != (t, p) {
+                assert!(
+                    dz < 2e-7 || dpsi < 1e-6,
+                    "{d}: libm ({lt}, {lp}), tables ({t}, {p})"
+                );
+                differ += 1;
+            }
+        }
+        // Rare outside the points put on the edges on purpose (3 x 256 x 4 of them).
+        assert!(differ < 3000, "{differ} of {} differ from libm", all.len());
+        eprintln!("{theta_edge} theta and {phi_edge} phi cells at an edge, {differ} not libm's");
     }
 
     #[test]

@@ -12,6 +12,8 @@
 //! stack of nested media; where two such solids overlap, the surface of the one entered first
 //! is a false interface while the path is inside the other.
 
+use std::mem::MaybeUninit;
+
 use glam::Vec3;
 
 /// One medium a path is inside.
@@ -54,10 +56,19 @@ pub enum Crossing {
 }
 
 /// The media a path is in (fixed capacity, no allocation), starting in air.
-#[derive(Clone, Copy, Debug)]
+#[derive(Clone, Copy)]
 pub struct MediumStack {
-    media: [Medium; MAX_DEPTH],
+    /// The first `len` are written; the rest are never read. Left uninitialised: every photon
+    /// starts a stack, and filling the other slots cost 18 instructions a photon on `ring`
+    /// and 91 on `sphere`, whose photons copy stacks at each dielectric.
+    media: [MaybeUninit<Medium>; MAX_DEPTH],
     len: usize,
+}
+
+impl std::fmt::Debug for MediumStack {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_list().entries(self.media()).finish()
+    }
 }
 
 impl Default for MediumStack {
@@ -69,21 +80,17 @@ impl Default for MediumStack {
 impl MediumStack {
     /// A path in air.
     pub fn new() -> Self {
-        let air = Medium {
-            material: u32::MAX,
-            ior: AIR_IOR,
-            absorption: Vec3::ZERO,
-            priority: 0,
-        };
         MediumStack {
-            media: [air; MAX_DEPTH],
+            media: [const { MaybeUninit::uninit() }; MAX_DEPTH],
             len: 0,
         }
     }
 
     /// The media entered, outermost first.
     pub fn media(&self) -> &[Medium] {
-        &self.media[..self.len]
+        // SAFETY: the first `len` (at most MAX_DEPTH) slots are written (`enter`, and `exit`
+        // moves written slots down), and MaybeUninit<Medium> has Medium's layout.
+        unsafe { std::slice::from_raw_parts(self.media.as_ptr().cast::<Medium>(), self.len) }
     }
 
     /// The medium present where the path is: the highest priority, the latest entered among
@@ -146,7 +153,7 @@ impl MediumStack {
     /// Records that the path went into `medium`'s solid (refraction or a false interface).
     pub fn enter(&mut self, medium: Medium) {
         if self.len < MAX_DEPTH {
-            self.media[self.len] = medium;
+            self.media[self.len] = MaybeUninit::new(medium);
             self.len += 1;
         }
     }
