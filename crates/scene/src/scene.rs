@@ -339,6 +339,9 @@ impl Scene {
         bvh::any(&g.tree, &g.triangles, g.scale, ray)
     }
 
+    // Always: called at every hit, and out of line it returned its 76 bytes through memory
+    // (ring -36 instructions a photon inlined, sphere -51, with LTO).
+    #[inline(always)]
     fn hit_record(&self, id: u32, t: f32, b: bvh::Barycentric, coloured: bool) -> Hit {
         let g = &self.geometry;
         let i = id as usize;
