@@ -163,7 +163,7 @@ impl Emitter {
                     && n >= BUFFER_PHOTONS_PER_TRIANGLE * triangles as u64
                     && triangles >= crate::run::COHERENT_TRIANGLES;
                 let buffer = bounding_cone(aim.cones())
-                    .filter(|_| worth && n > 0)
+                    .filter(|_| worth)
                     .and_then(|(axis, cos)| scene.light_buffer(light.position, axis, cos));
                 LightPlan {
                     light: i,
@@ -185,10 +185,9 @@ impl Emitter {
 
     /// The light buffer of light `light` (its index in `Scene::lights`), where it emits.
     pub fn light_buffer(&self, light: usize) -> Option<&LightBuffer> {
-        self.lights
-            .iter()
-            .find(|p| p.light == light)
-            .and_then(|p| p.buffer.as_ref())
+        // One plan a light, in the scene's order: asked once a photon, so no search.
+        debug_assert!(self.lights.get(light).is_none_or(|p| p.light == light));
+        self.lights.get(light).and_then(|p| p.buffer.as_ref())
     }
 
     /// The emission of the run of `seed`: what depends on the seed alone, computed once.

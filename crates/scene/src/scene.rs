@@ -281,12 +281,23 @@ impl Scene {
     /// (the caller casts it through the BVH: one call site keeps that inlined).
     #[inline]
     pub fn intersect_through(&self, buffer: &LightBuffer, ray: &Ray) -> Option<Option<Hit>> {
+        let found = self.closest_through(buffer, ray)?;
+        Some(found.map(|(id, t, b)| self.hit_record(id, t, b, false)))
+    }
+
+    /// The buffer's closest hit of a ray from its light (None for a ray it does not cover).
+    #[inline(always)]
+    #[allow(clippy::type_complexity)]
+    fn closest_through(
+        &self,
+        buffer: &LightBuffer,
+        ray: &Ray,
+    ) -> Option<Option<(u32, f32, bvh::Barycentric)>> {
         if ray.origin != buffer.origin() {
             return None;
         }
         let g = &self.geometry;
-        let found = buffer.closest(&g.triangles, g.scale, ray)?;
-        Some(found.map(|(id, t, b)| self.hit_record(id, t, b, false)))
+        buffer.closest(&g.triangles, g.scale, ray)
     }
 
     /// The raw closest hit, (index in BVH order, t), without the hit record: the
@@ -306,11 +317,7 @@ impl Scene {
         buffer: &LightBuffer,
         ray: &Ray,
     ) -> Option<Option<(u32, f32)>> {
-        if ray.origin != buffer.origin() {
-            return None;
-        }
-        let g = &self.geometry;
-        let found = buffer.closest(&g.triangles, g.scale, ray)?;
+        let found = self.closest_through(buffer, ray)?;
         Some(found.map(|(id, t, _)| (id, t)))
     }
 
