@@ -42,39 +42,27 @@ impl ProjectionMap {
         sees_specular: impl Fn(Vec3) -> bool + Sync,
     ) -> Option<ProjectionMap> {
         let cells = rows * cols;
+        let probes = Probes::new(rows, cols);
         let hit: Vec<bool> = (0..cells)
             .into_par_iter()
-            .map(|c| {
-                (0..STRATA * STRATA).any(|s| {
-                    let u = ((s % STRATA) as f32 + 0.5) / STRATA as f32;
-                    let v = ((s / STRATA) as f32 + 0.5) / STRATA as f32;
-                    sees_specular(cell_direction(rows, cols, c, u, v))
-                })
-            })
+            .map(|c| (0..STRATA * STRATA).any(|s| sees_specular(probes.direction(c, s))))
             .collect();
         let mut mask = vec![0u64; (cells as usize).div_ceil(64)];
+        let mut mark = |r: i64, c: i64| {
+            let i = (r * cols as i64 + c) as usize;
+            mask[i / 64] |= 1 << (i % 64);
+        };
         for r in 0..rows as i64 {
             for c in 0..cols as i64 {
                 if !hit[(r * cols as i64 + c) as usize] {
                     continue;
                 }
-                for dr in -1..=1 {
-                    let rr = r + dr;
-                    if rr < 0 || rr >= rows as i64 {
-                        continue;
-                    }
+                for rr in (r - 1).max(0)..=(r + 1).min(rows as i64 - 1) {
                     // Next to a pole, a cell's neighbours span every column.
-                    let span: Vec<i64> = if rr == 0 || rr == rows as i64 - 1 {
-                        (0..cols as i64).collect()
+                    if rr == 0 || rr == rows as i64 - 1 {
+                        (0..cols as i64).for_each(|cc| mark(rr, cc));
                     } else {
-                        vec![-1, 0, 1]
-                            .into_iter()
-                            .map(|dc| (c + dc).rem_euclid(cols as i64))
-                            .collect()
-                    };
-                    for cc in span {
-                        let i = (rr * cols as i64 + cc) as usize;
-                        mask[i / 64] |= 1 << (i % 64);
+                        (-1..=1).for_each(|dc| mark(rr, (c + dc).rem_euclid(cols as i64)));
                     }
                 }
             }
@@ -206,6 +194,45 @@ impl ProjectionMap {
     }
 }
 
+/// The build's probe directions: [`cell_direction`] at the [`STRATA`] x [`STRATA`] points of
+/// every cell, its sines and cosines tabulated per row and column (the same numbers, computed
+/// once: they were a tenth of the build's instructions).
+struct Probes {
+    cols: u32,
+    /// Per row and stratum of u: z and the sine of theta.
+    z: Vec<(f32, f32)>,
+    /// Per column and stratum of v: the sine and cosine of phi.
+    phi: Vec<(f32, f32)>,
+}
+
+impl Probes {
+    fn new(rows: u32, cols: u32) -> Probes {
+        let at = |s: u32| (s as f32 + 0.5) / STRATA as f32;
+        let z = (0..rows * STRATA)
+            .map(|i| {
+                let z = 1.0 - 2.0 * ((i / STRATA) as f32 + at(i % STRATA)) / rows as f32;
+                (z, (1.0 - z * z).max(0.0).sqrt())
+            })
+            .collect();
+        let phi = (0..cols * STRATA)
+            .map(|i| {
+                let phi =
+                    std::f32::consts::TAU * ((i / STRATA) as f32 + at(i % STRATA)) / cols as f32;
+                phi.sin_cos()
+            })
+            .collect();
+        Probes { cols, z, phi }
+    }
+
+    /// [`cell_direction`] of cell `c` at probe `s` (u from `s % STRATA`, v from `s / STRATA`).
+    fn direction(&self, c: u32, s: u32) -> Vec3 {
+        let (r, col) = (c / self.cols, c % self.cols);
+        let (z, sin) = self.z[(r * STRATA + s % STRATA) as usize];
+        let (sp, cp) = self.phi[(col * STRATA + s / STRATA) as usize];
+        Vec3::new(sin * cp, sin * sp, z).normalize()
+    }
+}
+
 /// The direction at (u, v) in [0, 1)^2 inside cell `c`, uniform in solid angle.
 fn cell_direction(rows: u32, cols: u32, c: u32, u: f32, v: f32) -> Vec3 {
     let (r, col) = (c / cols, c % cols);
@@ -220,6 +247,21 @@ fn cell_direction(rows: u32, cols: u32, c: u32, u: f32, v: f32) -> Vec3 {
 mod tests {
     use super::*;
     use crate::rng::PhotonRng;
+
+    #[test]
+    fn probes_are_cell_direction_to_the_bit() {
+        for (rows, cols) in [(256, 512), (7, 13)] {
+            let probes = Probes::new(rows, cols);
+            for c in 0..rows * cols {
+                for s in 0..STRATA * STRATA {
+                    let u = ((s % STRATA) as f32 + 0.5) / STRATA as f32;
+                    let v = ((s / STRATA) as f32 + 0.5) / STRATA as f32;
+                    let want = cell_direction(rows, cols, c, u, v);
+                    assert_eq!(probes.direction(c, s).to_array(), want.to_array(), "{c} {s}");
+                }
+            }
+        }
+    }
 
     #[test]
     fn samples_fall_in_their_cell_and_cells_are_found_again() {
