@@ -257,7 +257,11 @@ mod tests {
                     let u = ((s % STRATA) as f32 + 0.5) / STRATA as f32;
                     let v = ((s / STRATA) as f32 + 0.5) / STRATA as f32;
                     let want = cell_direction(rows, cols, c, u, v);
-                    assert_eq!(probes.direction(c, s).to_array(), want.to_array(), "{c} {s}");
+                    assert_eq!(
+                        probes.direction(c, s).to_array(),
+                        want.to_array(),
+                        "{c} {s}"
+                    );
                 }
             }
         }
