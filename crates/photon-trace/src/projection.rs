@@ -195,8 +195,8 @@ impl ProjectionMap {
 }
 
 /// The build's probe directions: [`cell_direction`] at the [`STRATA`] x [`STRATA`] points of
-/// every cell, its sines and cosines tabulated per row and column (the same numbers, computed
-/// once: they were a tenth of the build's instructions).
+/// every cell, from [`row_height`] and [`column_angle`] tabulated per row and column (the same
+/// numbers, computed once: their sines and cosines were a tenth of the build's instructions).
 struct Probes {
     cols: u32,
     /// Per row and stratum of u: z and the sine of theta.
@@ -209,17 +209,10 @@ impl Probes {
     fn new(rows: u32, cols: u32) -> Probes {
         let at = |s: u32| (s as f32 + 0.5) / STRATA as f32;
         let z = (0..rows * STRATA)
-            .map(|i| {
-                let z = 1.0 - 2.0 * ((i / STRATA) as f32 + at(i % STRATA)) / rows as f32;
-                (z, (1.0 - z * z).max(0.0).sqrt())
-            })
+            .map(|i| row_height(rows, i / STRATA, at(i % STRATA)))
             .collect();
         let phi = (0..cols * STRATA)
-            .map(|i| {
-                let phi =
-                    std::f32::consts::TAU * ((i / STRATA) as f32 + at(i % STRATA)) / cols as f32;
-                phi.sin_cos()
-            })
+            .map(|i| column_angle(cols, i / STRATA, at(i % STRATA)).sin_cos())
             .collect();
         Probes { cols, z, phi }
     }
@@ -235,12 +228,22 @@ impl Probes {
 
 /// The direction at (u, v) in [0, 1)^2 inside cell `c`, uniform in solid angle.
 fn cell_direction(rows: u32, cols: u32, c: u32, u: f32, v: f32) -> Vec3 {
-    let (r, col) = (c / cols, c % cols);
-    let z = 1.0 - 2.0 * (r as f32 + u) / rows as f32;
-    let phi = std::f32::consts::TAU * (col as f32 + v) / cols as f32;
-    let s = (1.0 - z * z).max(0.0).sqrt();
-    let (sp, cp) = phi.sin_cos();
+    let (z, s) = row_height(rows, c / cols, u);
+    let (sp, cp) = column_angle(cols, c % cols, v).sin_cos();
     Vec3::new(s * cp, s * sp, z).normalize()
+}
+
+/// z = cos(theta) at `u` in [0, 1) down row `r`, and sin(theta).
+#[inline]
+fn row_height(rows: u32, r: u32, u: f32) -> (f32, f32) {
+    let z = 1.0 - 2.0 * (r as f32 + u) / rows as f32;
+    (z, (1.0 - z * z).max(0.0).sqrt())
+}
+
+/// phi at `v` in [0, 1) across column `col`.
+#[inline]
+fn column_angle(cols: u32, col: u32, v: f32) -> f32 {
+    std::f32::consts::TAU * (col as f32 + v) / cols as f32
 }
 
 #[cfg(test)]
