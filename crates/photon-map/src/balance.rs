@@ -4,9 +4,10 @@
 //! Two passes over the photon array, no second copy of it:
 //! 1. Recursively, on each segment, pick the axis of largest extent of the segment's box and
 //!    select (not sort) the element at the left subtree's size as median: the segment ends up
-//!    as the left-balanced tree's in-order layout. The halves are independent, so large ones
-//!    are split across threads with `rayon::join`, and a large segment's extent is computed
-//!    in parallel parts.
+//!    as the left-balanced tree's in-order layout. The selection ([`median::split`]) also
+//!    returns the boxes of the two halves, so only the whole array's box is scanned (in
+//!    parallel parts). The halves are independent, so large ones are split across threads
+//!    with `rayon::join`.
 //! 2. Permute the in-order layout to heap order (node i at index i-1, children 2i, 2i+1) by
 //!    following the permutation's cycles, in parallel (see [`inorder_to_heap`]).
 //!
@@ -16,10 +17,12 @@
 //!
 //! Peak extra memory: two bits a photon for the permutation's cycles (n/4 bytes, 1.25 % of
 //! the 20-byte records) and a few hundred bytes per 4096 photons of its long cycles, the
-//! recursion's O(log n) stack, and rayon's threads. Time O(n log n).
+//! selection's sample (at most 128 KiB a thread), the recursion's O(log n) stack, and
+//! rayon's threads. Time O(n log n).
 
 use rayon::prelude::*;
 
+use crate::median::{self, Extent, extent};
 use crate::nearest::prefetch;
 use crate::photon::{AXIS_LEAF, Photon};
 
@@ -53,69 +56,10 @@ pub fn heap_to_inorder(i: usize, n: usize) -> usize {
 /// Segments smaller than this are balanced on the current thread.
 const PARALLEL_MIN: usize = 1 << 15;
 
-/// Above this many photons, a segment's extent is computed in parallel parts.
-const PARALLEL_EXTENT: usize = 1 << 18;
-
-/// The smallest and largest coordinates of the photons, per axis (a fourth lane to ignore).
-/// Compared with `<`, which compiles to packed min and max: positions are finite, so no
-/// NaN handling is needed, and min and max are exact, so any split into parts gives the same.
-fn extent(ps: &[Photon]) -> ([f32; 4], [f32; 4]) {
-    if ps.len() >= PARALLEL_EXTENT {
-        return ps.par_chunks(PARALLEL_EXTENT / 4).map(extent).reduce(
-            || ([f32::INFINITY; 4], [f32::NEG_INFINITY; 4]),
-            |(alo, ahi), (blo, bhi)| {
-                (
-                    std::array::from_fn(|k| if blo[k] < alo[k] { blo[k] } else { alo[k] }),
-                    std::array::from_fn(|k| if bhi[k] > ahi[k] { bhi[k] } else { ahi[k] }),
-                )
-            },
-        );
-    }
-    // Four independent accumulators, so the loop is not one chain of dependent min/max.
-    let mut lo = [[f32::INFINITY; 4]; 4];
-    let mut hi = [[f32::NEG_INFINITY; 4]; 4];
-    let mut add = |a: usize, p: &Photon| {
-        // The record's first 16 bytes in one load: the position and, in the fourth lane, the
-        // power's bits (ignored; a NaN there fails both comparisons and changes nothing).
-        let v: [f32; 4] = bytemuck::pod_read_unaligned(&bytemuck::bytes_of(p)[..16]);
-        for k in 0..4 {
-            lo[a][k] = if v[k] < lo[a][k] { v[k] } else { lo[a][k] };
-            hi[a][k] = if v[k] > hi[a][k] { v[k] } else { hi[a][k] };
-        }
-    };
-    let mut quads = ps.chunks_exact(4);
-    for q in &mut quads {
-        for (a, p) in q.iter().enumerate() {
-            add(a, p);
-        }
-    }
-    for p in quads.remainder() {
-        add(0, p);
-    }
-    let merged = |v: [[f32; 4]; 4], pick: fn(f32, f32) -> f32| -> [f32; 4] {
-        std::array::from_fn(|k| pick(pick(v[0][k], v[1][k]), pick(v[2][k], v[3][k])))
-    };
-    (
-        merged(lo, |a, b| if b < a { b } else { a }),
-        merged(hi, |a, b| if b > a { b } else { a }),
-    )
-}
-
-fn axis_of_largest_extent(ps: &[Photon]) -> usize {
-    let (lo, hi) = extent(ps);
-    let ext = [hi[0] - lo[0], hi[1] - lo[1], hi[2] - lo[2]];
-    if ext[0] >= ext[1] && ext[0] >= ext[2] {
-        0
-    } else if ext[1] >= ext[2] {
-        1
-    } else {
-        2
-    }
-}
-
 /// Step 1: rearranges `ps` into the in-order layout of a left-balanced kd-tree and stores
 /// each node's split axis in its flags (AXIS_LEAF for nodes without children).
-fn inorder_balance(ps: &mut [Photon]) {
+/// `ext` is the box of `ps`.
+fn inorder_balance(ps: &mut [Photon], ext: Extent) {
     let m = ps.len();
     if m == 0 {
         return;
@@ -124,18 +68,20 @@ fn inorder_balance(ps: &mut [Photon]) {
         ps[0].set_axis(AXIS_LEAF);
         return;
     }
-    let axis = axis_of_largest_extent(ps);
+    let axis = ext.largest_axis();
     let l = left_subtree_size(m);
-    // total_cmp: positions are finite (checked when read), so this is the usual order.
-    ps.select_nth_unstable_by(l, |a, b| a.position[axis].total_cmp(&b.position[axis]));
+    let (left_ext, right_ext) = median::split(ps, l, axis);
     ps[l].set_axis(axis as u16);
     let (left, rest) = ps.split_at_mut(l);
     let right = &mut rest[1..];
     if m >= PARALLEL_MIN {
-        rayon::join(|| inorder_balance(left), || inorder_balance(right));
+        rayon::join(
+            || inorder_balance(left, left_ext),
+            || inorder_balance(right, right_ext),
+        );
     } else {
-        inorder_balance(left);
-        inorder_balance(right);
+        inorder_balance(left, left_ext);
+        inorder_balance(right, right_ext);
     }
 }
 
@@ -309,7 +255,10 @@ impl Cycles {
 /// node's split axis is in its flags (kind bits are kept). Positions must be finite.
 pub fn balance(photons: &mut [Photon]) {
     let n = photons.len();
-    let ((), cycles) = rayon::join(|| inorder_balance(photons), || Cycles::of(n));
+    let ((), cycles) = rayon::join(
+        || inorder_balance(photons, extent(photons)),
+        || Cycles::of(n),
+    );
     inorder_to_heap(photons, cycles);
 }
 
@@ -346,23 +295,27 @@ pub(crate) fn check_heap(photons: &[Photon]) -> Result<(), (usize, &'static str)
     Ok(())
 }
 
-fn bucketed(ps: &mut [Photon], bucket: usize) {
+/// `ext` is the box of `ps`.
+fn bucketed(ps: &mut [Photon], bucket: usize, ext: Extent) {
     let m = ps.len();
     if m <= bucket {
         ps.iter_mut().for_each(|p| p.set_axis(AXIS_LEAF));
         return;
     }
-    let axis = axis_of_largest_extent(ps);
+    let axis = ext.largest_axis();
     let mid = m / 2;
-    ps.select_nth_unstable_by(mid, |a, b| a.position[axis].total_cmp(&b.position[axis]));
+    let (left_ext, right_ext) = median::split(ps, mid, axis);
     ps[mid].set_axis(axis as u16);
     let (left, rest) = ps.split_at_mut(mid);
     let right = &mut rest[1..];
     if m >= PARALLEL_MIN {
-        rayon::join(|| bucketed(left, bucket), || bucketed(right, bucket));
+        rayon::join(
+            || bucketed(left, bucket, left_ext),
+            || bucketed(right, bucket, right_ext),
+        );
     } else {
-        bucketed(left, bucket);
-        bucketed(right, bucket);
+        bucketed(left, bucket, left_ext);
+        bucketed(right, bucket, right_ext);
     }
 }
 
@@ -371,7 +324,7 @@ fn bucketed(ps: &mut [Photon], bucket: usize) {
 /// `lo + (hi - lo) / 2`; the left half is `[lo, mid)`), stopping at ranges of at most
 /// `bucket` photons, which stay unordered. One pass, no permutation, no extra memory.
 pub fn balance_bucketed(photons: &mut [Photon], bucket: usize) {
-    bucketed(photons, bucket.max(1));
+    bucketed(photons, bucket.max(1), extent(photons));
 }
 
 /// Checks the bucketed layout (every photon inside the box of its ancestors' splits).
@@ -516,8 +469,9 @@ mod tests {
         assert!(check_heap(&ps).is_err());
     }
 
-    /// The balancing of the first release, serial, kept as the reference the parallel one
-    /// must reproduce byte for byte.
+    /// The serial balancing, kept as the reference the parallel one must reproduce byte for
+    /// byte: each segment's axis from a scan of its photons (not from the boxes the splits
+    /// pass down), then the same median split.
     mod reference {
         use super::*;
 
@@ -551,7 +505,7 @@ mod tests {
             }
             let a = axis(ps);
             let l = left_subtree_size(m);
-            ps.select_nth_unstable_by(l, |x, y| x.position[a].total_cmp(&y.position[a]));
+            median::split(ps, l, a);
             ps[l].set_axis(a as u16);
             let (left, rest) = ps.split_at_mut(l);
             inorder(left);
@@ -589,7 +543,7 @@ mod tests {
             }
             let a = axis(ps);
             let mid = m / 2;
-            ps.select_nth_unstable_by(mid, |x, y| x.position[a].total_cmp(&y.position[a]));
+            median::split(ps, mid, a);
             ps[mid].set_axis(a as u16);
             let (left, rest) = ps.split_at_mut(mid);
             bucketed(left, bucket);
@@ -644,7 +598,7 @@ mod tests {
             (3 * RUN + 17, 4),
             (PARALLEL_MIN + 3, 5),
             ((1 << 16) - 1, 6),
-            (PARALLEL_EXTENT + 1001, 7),
+            ((1 << 18) + 1001, 7),
             (600_000, 8),
         ] {
             let input = caustic_like(n, seed);

@@ -36,6 +36,7 @@ mod error;
 mod format;
 mod huge_pages;
 mod map;
+mod median;
 mod merge;
 mod nearest;
 mod photon;

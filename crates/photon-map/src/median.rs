@@ -1,0 +1,438 @@
+//! The balancing's median split: puts the photon of rank k on one axis at index k, those
+//! below it before and those above after, and returns the exact boxes of the two sides, so
+//! that neither child scans its photons again to find its axis of largest extent.
+//!
+//! A large segment is split in the way of Floyd and Rivest's selection: the keys of an evenly
+//! spaced sample of the segment give two pivots that bracket rank k with high probability;
+//! one branchless pass sends the photons above the upper pivot right, a second one (over the
+//! rest, about half) sends those below the lower pivot left, and the few in between (a few
+//! percent) are split the same way, recursively. Each pass adds the photons it sends aside to
+//! that side's box. So a split reads the segment about 1.5 times, where a quickselect
+//! (`select_nth_unstable`) reads it 2.5 to 3 times and the box then takes one more. When the
+//! pivots miss rank k (an unlucky sample, many equal keys) the segment is selected by the
+//! standard library and its sides scanned: slower, as correct.
+//!
+//! Everything depends only on the segment's contents, so the bytes are the same whatever
+//! thread runs it.
+
+use rayon::prelude::*;
+
+use crate::photon::Photon;
+
+/// A box of photon positions: the smallest and largest coordinate per axis (the fourth lane
+/// is ignored). Empty: +inf and -inf.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(crate) struct Extent {
+    pub lo: [f32; 4],
+    pub hi: [f32; 4],
+}
+
+impl Extent {
+    pub const EMPTY: Extent = Extent {
+        lo: [f32::INFINITY; 4],
+        hi: [f32::NEG_INFINITY; 4],
+    };
+
+    /// The box of both (exact: min and max, so any grouping gives the same).
+    pub fn union(self, o: Extent) -> Extent {
+        Extent {
+            lo: std::array::from_fn(|k| {
+                if o.lo[k] < self.lo[k] {
+                    o.lo[k]
+                } else {
+                    self.lo[k]
+                }
+            }),
+            hi: std::array::from_fn(|k| {
+                if o.hi[k] > self.hi[k] {
+                    o.hi[k]
+                } else {
+                    self.hi[k]
+                }
+            }),
+        }
+    }
+
+    /// Takes in a point (its four lanes).
+    #[inline(always)]
+    fn add(&mut self, v: [f32; 4]) {
+        for (k, &x) in v.iter().enumerate() {
+            self.lo[k] = if x < self.lo[k] { x } else { self.lo[k] };
+            self.hi[k] = if x > self.hi[k] { x } else { self.hi[k] };
+        }
+    }
+
+    /// The axis of largest extent (ties to the lower axis), the paper's split axis.
+    pub fn largest_axis(&self) -> usize {
+        let ext = [
+            self.hi[0] - self.lo[0],
+            self.hi[1] - self.lo[1],
+            self.hi[2] - self.lo[2],
+        ];
+        if ext[0] >= ext[1] && ext[0] >= ext[2] {
+            0
+        } else if ext[1] >= ext[2] {
+            1
+        } else {
+            2
+        }
+    }
+}
+
+/// The record's first 16 bytes in one load: the position and, in the fourth lane, the power's
+/// bits (ignored; a NaN there fails every comparison and changes nothing).
+#[inline(always)]
+fn lanes(p: &Photon) -> [f32; 4] {
+    bytemuck::pod_read_unaligned(&bytemuck::bytes_of(p)[..16])
+}
+
+/// Above this many photons, a box is computed in parallel parts.
+const PARALLEL_EXTENT: usize = 1 << 18;
+
+/// The box of `ps`. Compared with `<`, which compiles to packed min and max: positions are
+/// finite, so no NaN handling is needed.
+pub(crate) fn extent(ps: &[Photon]) -> Extent {
+    if ps.len() >= PARALLEL_EXTENT {
+        return ps
+            .par_chunks(PARALLEL_EXTENT / 4)
+            .map(extent)
+            .reduce(|| Extent::EMPTY, Extent::union);
+    }
+    // Four independent accumulators, so the loop is not one chain of dependent min/max.
+    let mut acc = [Extent::EMPTY; 4];
+    let mut quads = ps.chunks_exact(4);
+    for q in &mut quads {
+        for (a, p) in q.iter().enumerate() {
+            acc[a].add(lanes(p));
+        }
+    }
+    for p in quads.remainder() {
+        acc[0].add(lanes(p));
+    }
+    acc[0].union(acc[1]).union(acc[2].union(acc[3]))
+}
+
+/// Segments smaller than this are split by the standard library's selection.
+const SAMPLED_MIN: usize = 2048;
+
+/// Rearranges `ps` so that `ps[k]` is the photon of rank `k` by `position[axis]`, those before
+/// it have keys `<=` its key and those after `>=`; returns the boxes of `ps[..k]` and
+/// `ps[k + 1..]`. `k < ps.len()`; positions finite.
+pub(crate) fn split(ps: &mut [Photon], k: usize, axis: usize) -> (Extent, Extent) {
+    match axis {
+        0 => split_on::<0>(ps, k),
+        1 => split_on::<1>(ps, k),
+        _ => split_on::<2>(ps, k),
+    }
+}
+
+fn split_on<const A: usize>(ps: &mut [Photon], k: usize) -> (Extent, Extent) {
+    let n = ps.len();
+    debug_assert!(k < n);
+    if n < SAMPLED_MIN {
+        return select_and_scan::<A>(ps, k);
+    }
+    let (lower, upper) = pivots::<A>(ps, k);
+    // Pass 1: keys above `upper` to the right; pass 2: of the rest, keys below `lower` left.
+    let (above, right) = partition::<A, false>(ps, |key| key <= upper);
+    if k >= above {
+        return select_and_scan::<A>(ps, k);
+    }
+    let (below, left) = partition::<A, true>(&mut ps[..above], |key| key < lower);
+    if k < below {
+        return select_and_scan::<A>(ps, k);
+    }
+    let middle = &mut ps[below..above];
+    let (ml, mr) = if middle.len() > n / 2 {
+        // The pivots did not narrow the segment (many equal keys): no recursion on it.
+        select_and_scan::<A>(middle, k - below)
+    } else {
+        split_on::<A>(middle, k - below)
+    };
+    (left.union(ml), right.union(mr))
+}
+
+/// The standard library's selection, then both sides scanned.
+fn select_and_scan<const A: usize>(ps: &mut [Photon], k: usize) -> (Extent, Extent) {
+    ps.select_nth_unstable_by(k, |a, b| a.position[A].total_cmp(&b.position[A]));
+    (extent(&ps[..k]), extent(&ps[k + 1..]))
+}
+
+/// Floyd and Rivest's sample size, n^(2/3) / 2, from 64 to 2^15 keys (n >= SAMPLED_MIN).
+fn sample_size(n: usize) -> usize {
+    ((n as f64).powf(2.0 / 3.0) * 0.5).clamp(64.0, 32768.0) as usize
+}
+
+/// Two keys from an evenly spaced sample that bracket rank `k` of `ps` with high probability:
+/// the sample's ranks k s / n -+ 1.5 sqrt(s) (three standard deviations of where rank k falls
+/// in a sample of s). Past the sample's ends, -inf or +inf (that side's pass keeps all).
+fn pivots<const A: usize>(ps: &[Photon], k: usize) -> (f32, f32) {
+    let n = ps.len();
+    let s = sample_size(n);
+    let stride = n / s;
+    let mut keys: Vec<f32> = (0..s)
+        .map(|j| ps[j * stride + stride / 2].position[A])
+        .collect();
+    let at = (k as f64 * s as f64 / n as f64) as usize;
+    let delta = (1.5 * (s as f64).sqrt()).ceil() as usize;
+    // Two selections in the sample, not a sort: the sort's comparisons of random keys are
+    // mispredicted branches, and at the lower levels of the tree they add up.
+    let lower = match at.checked_sub(delta) {
+        Some(i) => *keys.select_nth_unstable_by(i, f32::total_cmp).1,
+        None => f32::NEG_INFINITY,
+    };
+    let from = at.saturating_sub(delta);
+    let upper = if at + delta < s {
+        *keys[from..]
+            .select_nth_unstable_by(at + delta - from, f32::total_cmp)
+            .1
+    } else {
+        f32::INFINITY
+    };
+    (lower, upper)
+}
+
+/// Photons classified per block by [`partition`].
+const BLOCK: usize = 128;
+
+/// Branchless block partition (Edelkamp and Weiss's BlockQuicksort, a Hoare partition): the
+/// photons whose key passes `keep` end up first (in some order), the others after them.
+/// Returns how many were kept and the box of the kept photons (`BOX_OF_KEPT`) or of the
+/// others. A block of photons at each end is classified without branches, recording the
+/// offsets of those on the wrong side, and the two lists are swapped pairwise. Every photon
+/// is read once and only the misplaced are written, half the memory traffic of a Lomuto
+/// partition. A block is added to the box when it is done (all its photons on one side),
+/// while it is still in the cache: boxing while classifying would take a choice between two
+/// floats per photon, which the compiler makes a branch that random keys mispredict.
+#[inline(always)]
+fn partition<const A: usize, const BOX_OF_KEPT: bool>(
+    ps: &mut [Photon],
+    keep: impl Fn(f32) -> bool,
+) -> (usize, Extent) {
+    let mut boxed = Extent::EMPTY;
+    let (mut l, mut r) = (0, ps.len());
+    let mut wrong_l = [0u8; BLOCK];
+    let mut wrong_r = [0u8; BLOCK];
+    let (mut start_l, mut num_l, mut start_r, mut num_r) = (0, 0, 0, 0);
+    // Invariant: ps[..l] all kept, ps[r..] all not kept; the blocks ps[l..l + BLOCK] and
+    // ps[r - BLOCK..r] are disjoint (r - l >= 2 BLOCK).
+    while r - l >= 2 * BLOCK {
+        if num_l == 0 {
+            start_l = 0;
+            for (j, p) in ps[l..l + BLOCK].iter().enumerate() {
+                // num_l <= j < BLOCK: the mask only spares the bounds check.
+                wrong_l[num_l & (BLOCK - 1)] = j as u8;
+                num_l += !keep(p.position[A]) as usize;
+            }
+        }
+        if num_r == 0 {
+            start_r = 0;
+            for (j, p) in ps[r - BLOCK..r].iter().rev().enumerate() {
+                wrong_r[num_r & (BLOCK - 1)] = j as u8;
+                num_r += keep(p.position[A]) as usize;
+            }
+        }
+        let num = num_l.min(num_r);
+        for (&a, &b) in wrong_l[start_l..start_l + num]
+            .iter()
+            .zip(&wrong_r[start_r..start_r + num])
+        {
+            ps.swap(l + a as usize, r - 1 - b as usize);
+        }
+        (num_l, num_r) = (num_l - num, num_r - num);
+        (start_l, start_r) = (start_l + num, start_r + num);
+        if num_l == 0 {
+            if BOX_OF_KEPT {
+                boxed = boxed.union(extent(&ps[l..l + BLOCK]));
+            }
+            l += BLOCK;
+        }
+        if num_r == 0 {
+            if !BOX_OF_KEPT {
+                boxed = boxed.union(extent(&ps[r - BLOCK..r]));
+            }
+            r -= BLOCK;
+        }
+    }
+    // The rest (under three blocks, some of it classified already) by a Lomuto partition.
+    let rest = &mut ps[l..r];
+    let kept = partition_lomuto::<A>(rest, keep);
+    let side = if BOX_OF_KEPT {
+        &rest[..kept]
+    } else {
+        &rest[kept..]
+    };
+    (l + kept, boxed.union(extent(side)))
+}
+
+/// Branchless Lomuto partition, as [`partition`] without the box (for short ranges).
+fn partition_lomuto<const A: usize>(ps: &mut [Photon], keep: impl Fn(f32) -> bool) -> usize {
+    let mut kept = 0;
+    for i in 0..ps.len() {
+        let x = ps[i];
+        let stay = keep(x.position[A]);
+        ps[i] = ps[kept];
+        ps[kept] = x;
+        kept += stay as usize;
+    }
+    kept
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use glam::Vec3;
+    use proptest::prelude::*;
+
+    fn photons(keys: &[[f32; 3]]) -> Vec<Photon> {
+        keys.iter()
+            .enumerate()
+            .map(|(i, &p)| Photon::new(Vec3::from_array(p), Vec3::ONE, Vec3::Y).with_kind(i as u16))
+            .collect()
+    }
+
+    /// The box by brute force, on the three coordinates.
+    fn brute_box(ps: &[Photon]) -> ([f32; 3], [f32; 3]) {
+        let mut b = ([f32::INFINITY; 3], [f32::NEG_INFINITY; 3]);
+        for p in ps {
+            for c in 0..3 {
+                b.0[c] = b.0[c].min(p.position[c]);
+                b.1[c] = b.1[c].max(p.position[c]);
+            }
+        }
+        b
+    }
+
+    fn three(e: Extent) -> ([f32; 3], [f32; 3]) {
+        ([e.lo[0], e.lo[1], e.lo[2]], [e.hi[0], e.hi[1], e.hi[2]])
+    }
+
+    /// Splits a copy of `input` at `k` on `axis` and checks it against brute force: the same
+    /// photons, rank k at k with no key above it before it and none below it after, and the
+    /// boxes of the two sides exact.
+    fn check_split(input: &[Photon], k: usize, axis: usize) {
+        let mut ps = input.to_vec();
+        let (left, right) = split(&mut ps, k, axis);
+        let mut kinds: Vec<u16> = ps.iter().map(|p| p.kind()).collect();
+        kinds.sort_unstable();
+        let mut want: Vec<u16> = input.iter().map(|p| p.kind()).collect();
+        want.sort_unstable();
+        assert_eq!(kinds, want, "not a permutation (n {}, k {k})", input.len());
+        let key = |p: &Photon| p.position[axis];
+        let median = key(&ps[k]);
+        let mut sorted: Vec<f32> = input.iter().map(key).collect();
+        sorted.sort_unstable_by(f32::total_cmp);
+        assert_eq!(median, sorted[k], "rank {k} of {}", input.len());
+        assert!(
+            ps[..k].iter().all(|p| key(p) <= median),
+            "a larger key before k"
+        );
+        assert!(
+            ps[k + 1..].iter().all(|p| key(p) >= median),
+            "a smaller key after k"
+        );
+        assert_eq!(
+            three(left),
+            brute_box(&ps[..k]),
+            "left box (n {}, k {k})",
+            ps.len()
+        );
+        assert_eq!(three(right), brute_box(&ps[k + 1..]), "right box");
+    }
+
+    fn noise(n: usize, seed: u64) -> Vec<[f32; 3]> {
+        let mut s = seed;
+        let mut rnd = move || {
+            s = s.wrapping_add(0x9e37_79b9_7f4a_7c15);
+            let mut z = s;
+            z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
+            z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
+            ((z ^ (z >> 31)) >> 40) as f32 / (1u64 << 24) as f32 - 0.5
+        };
+        (0..n).map(|_| [rnd(), rnd() * 1e-3, rnd() * 7.0]).collect()
+    }
+
+    /// Sizes across the thresholds (blocks, the sampled path, the recursion into the middle),
+    /// ranks at both ends and in the middle, every axis.
+    #[test]
+    fn split_is_a_selection_with_exact_boxes() {
+        for n in [
+            1,
+            2,
+            3,
+            2 * BLOCK - 1,
+            2 * BLOCK + 1,
+            SAMPLED_MIN - 1,
+            SAMPLED_MIN,
+            SAMPLED_MIN + 1,
+            3 * SAMPLED_MIN + 77,
+            100_003,
+            PARALLEL_EXTENT + 5,
+        ] {
+            let input = photons(&noise(n, n as u64));
+            for k in [0, n / 3, n / 2, n - 1] {
+                for axis in 0..3 {
+                    check_split(&input, k, axis);
+                }
+            }
+        }
+    }
+
+    /// Inputs that defeat the sample: all keys equal, two keys, sorted and reversed, and one
+    /// whose sampled positions hold the largest keys (the pivots miss rank k and the split
+    /// falls back to the standard selection), and a plane (all y equal).
+    #[test]
+    fn split_survives_keys_that_defeat_the_sample() {
+        let n = 3 * SAMPLED_MIN + 5;
+        let stride = n / sample_size(n);
+        let cases: Vec<Vec<[f32; 3]>> = vec![
+            vec![[0.25, -1.0, 3.0]; n],
+            (0..n).map(|i| [(i % 2) as f32, 0.0, 0.0]).collect(),
+            (0..n).map(|i| [i as f32, 0.0, -(i as f32)]).collect(),
+            (0..n).map(|i| [(n - i) as f32, 1.0, 0.0]).collect(),
+            (0..n)
+                .map(|i| {
+                    let x = if i % stride == stride / 2 {
+                        1e6 + i as f32
+                    } else {
+                        i as f32
+                    };
+                    [x, 0.0, 0.0]
+                })
+                .collect(),
+            (0..n)
+                .map(|i| [(i * 7919 % 1009) as f32, 0.0, (i % 13) as f32])
+                .collect(),
+        ];
+        for c in &cases {
+            let input = photons(c);
+            for k in [0, n / 2, n - 1] {
+                for axis in 0..3 {
+                    check_split(&input, k, axis);
+                }
+            }
+        }
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig::with_cases(64))]
+        /// Random sizes and ranks, keys from a few values (many ties) or spread.
+        #[test]
+        fn split_matches_brute_force(
+            keys in prop::collection::vec((0u8..6, -1e3f32..1e3), 1..6000),
+            pick in 0.0f64..1.0,
+            axis in 0usize..3,
+            ties in any::<bool>(),
+        ) {
+            let pts: Vec<[f32; 3]> = keys
+                .iter()
+                .map(|&(a, b)| {
+                    let v = if ties { a as f32 } else { b };
+                    [v, b * 0.5, -v]
+                })
+                .collect();
+            let k = ((pts.len() - 1) as f64 * pick) as usize;
+            check_split(&photons(&pts), k, axis);
+        }
+    }
+}
