@@ -70,7 +70,13 @@ fn inorder_balance(ps: &mut [Photon], ext: Extent) {
     }
     let axis = ext.largest_axis();
     let l = left_subtree_size(m);
-    let (left_ext, right_ext) = median::split(ps, l, axis);
+    // Halves of at most one photon are leaves: no box needed.
+    let (left_ext, right_ext) = if l <= 1 && m - l - 1 <= 1 {
+        median::select(ps, l, axis);
+        (Extent::EMPTY, Extent::EMPTY)
+    } else {
+        median::split(ps, l, axis)
+    };
     ps[l].set_axis(axis as u16);
     let (left, rest) = ps.split_at_mut(l);
     let right = &mut rest[1..];
@@ -304,7 +310,14 @@ fn bucketed(ps: &mut [Photon], bucket: usize, ext: Extent) {
     }
     let axis = ext.largest_axis();
     let mid = m / 2;
-    let (left_ext, right_ext) = median::split(ps, mid, axis);
+    // Halves of at most `bucket` photons are leaves: no box needed (the left half is the
+    // larger when m is even).
+    let (left_ext, right_ext) = if mid <= bucket && m - mid - 1 <= bucket {
+        median::select(ps, mid, axis);
+        (Extent::EMPTY, Extent::EMPTY)
+    } else {
+        median::split(ps, mid, axis)
+    };
     ps[mid].set_axis(axis as u16);
     let (left, rest) = ps.split_at_mut(mid);
     let right = &mut rest[1..];
@@ -593,6 +606,10 @@ mod tests {
             (0, 1),
             (1, 1),
             (2, 1),
+            // The last splits above the leaves: halves of 33 and 32 photons (bucket 32), of
+            // 2 and 1 (heap).
+            (66, 1),
+            (4, 1),
             (RUN - 1, 2),
             (RUN + 1, 3),
             (3 * RUN + 17, 4),

@@ -152,6 +152,16 @@ fn split_on<const A: usize>(ps: &mut [Photon], k: usize) -> (Extent, Extent) {
     (left.union(ml), right.union(mr))
 }
 
+/// As [`split`] (the same arrangement), without scanning for the boxes when the segment is
+/// short: for a split whose halves are leaves, which need no box.
+pub(crate) fn select(ps: &mut [Photon], k: usize, axis: usize) {
+    if ps.len() < SAMPLED_MIN {
+        ps.select_nth_unstable_by(k, |a, b| a.position[axis].total_cmp(&b.position[axis]));
+    } else {
+        split(ps, k, axis);
+    }
+}
+
 /// The standard library's selection, then both sides scanned.
 fn select_and_scan<const A: usize>(ps: &mut [Photon], k: usize) -> (Extent, Extent) {
     ps.select_nth_unstable_by(k, |a, b| a.position[A].total_cmp(&b.position[A]));
@@ -410,6 +420,20 @@ mod tests {
                 for axis in 0..3 {
                     check_split(&input, k, axis);
                 }
+            }
+        }
+    }
+
+    /// `select` arranges the photons as `split` does (it only skips the boxes).
+    #[test]
+    fn select_is_split_without_the_boxes() {
+        for n in [1, 40, SAMPLED_MIN - 1, SAMPLED_MIN, 5 * SAMPLED_MIN + 3] {
+            let input = photons(&noise(n, 7 * n as u64));
+            for axis in 0..3 {
+                let (mut a, mut b) = (input.clone(), input.clone());
+                split(&mut a, n / 2, axis);
+                select(&mut b, n / 2, axis);
+                assert!(a == b, "n {n}, axis {axis}");
             }
         }
     }
