@@ -6,9 +6,9 @@
 //! spaced sample of the segment give two pivots that bracket rank k with high probability;
 //! one branchless pass sends the photons above the upper pivot right, a second one (over the
 //! rest, about half) sends those below the lower pivot left, and the few in between (a few
-//! percent) are split the same way, recursively. Each pass adds the photons it sends aside to
-//! that side's box. So a split reads the segment about 1.5 times, where a quickselect
-//! (`select_nth_unstable`) reads it 2.5 to 3 times and the box then takes one more. When the
+//! percent) are split the same way, recursively. Each pass adds the photons it places for good
+//! to that side's box. So a split reads the segment about 1.5 times, where a quickselect
+//! (`select_nth_unstable`) reads it two to three times and the box then takes one more. When the
 //! pivots miss rank k (an unlucky sample, many equal keys) the segment is selected by the
 //! standard library and its sides scanned: slower, as correct.
 //!
