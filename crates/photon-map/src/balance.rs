@@ -56,6 +56,17 @@ pub fn heap_to_inorder(i: usize, n: usize) -> usize {
 /// Segments smaller than this are balanced on the current thread.
 const PARALLEL_MIN: usize = 1 << 15;
 
+/// The median split of `ps` at `k` on `axis`, and the boxes of its halves; when both halves
+/// are leaves (at most `leaf` photons) only the selection, as leaves need no box.
+fn split_at(ps: &mut [Photon], k: usize, axis: usize, leaf: usize) -> (Extent, Extent) {
+    if k <= leaf && ps.len() - k - 1 <= leaf {
+        median::select(ps, k, axis);
+        (Extent::EMPTY, Extent::EMPTY)
+    } else {
+        median::split(ps, k, axis)
+    }
+}
+
 /// Step 1: rearranges `ps` into the in-order layout of a left-balanced kd-tree and stores
 /// each node's split axis in its flags (AXIS_LEAF for nodes without children).
 /// `ext` is the box of `ps`.
@@ -70,13 +81,8 @@ fn inorder_balance(ps: &mut [Photon], ext: Extent) {
     }
     let axis = ext.largest_axis();
     let l = left_subtree_size(m);
-    // Halves of at most one photon are leaves: no box needed.
-    let (left_ext, right_ext) = if l <= 1 && m - l - 1 <= 1 {
-        median::select(ps, l, axis);
-        (Extent::EMPTY, Extent::EMPTY)
-    } else {
-        median::split(ps, l, axis)
-    };
+    // Halves of at most one photon are leaves.
+    let (left_ext, right_ext) = split_at(ps, l, axis, 1);
     ps[l].set_axis(axis as u16);
     let (left, rest) = ps.split_at_mut(l);
     let right = &mut rest[1..];
@@ -310,14 +316,7 @@ fn bucketed(ps: &mut [Photon], bucket: usize, ext: Extent) {
     }
     let axis = ext.largest_axis();
     let mid = m / 2;
-    // Halves of at most `bucket` photons are leaves: no box needed (the left half is the
-    // larger when m is even).
-    let (left_ext, right_ext) = if mid <= bucket && m - mid - 1 <= bucket {
-        median::select(ps, mid, axis);
-        (Extent::EMPTY, Extent::EMPTY)
-    } else {
-        median::split(ps, mid, axis)
-    };
+    let (left_ext, right_ext) = split_at(ps, mid, axis, bucket);
     ps[mid].set_axis(axis as u16);
     let (left, rest) = ps.split_at_mut(mid);
     let right = &mut rest[1..];
@@ -566,14 +565,7 @@ mod tests {
 
     /// Caustic-like photons: most on a thin curve, some spread, some exactly repeated.
     fn caustic_like(n: usize, seed: u64) -> Vec<Photon> {
-        let mut s = seed;
-        let mut rnd = move || {
-            s = s.wrapping_add(0x9e37_79b9_7f4a_7c15);
-            let mut z = s;
-            z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
-            z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
-            ((z ^ (z >> 31)) >> 40) as f32 / (1u64 << 24) as f32
-        };
+        let mut rnd = crate::median::tests::uniform(seed);
         (0..n)
             .map(|i| {
                 let p = match i % 10 {

@@ -289,7 +289,7 @@ fn partition_lomuto<const A: usize>(ps: &mut [Photon], keep: impl Fn(f32) -> boo
 }
 
 #[cfg(test)]
-mod tests {
+pub(crate) mod tests {
     use super::*;
     use glam::Vec3;
     use proptest::prelude::*;
@@ -350,15 +350,21 @@ mod tests {
         assert_eq!(three(right), brute_box(&ps[k + 1..]), "right box");
     }
 
-    fn noise(n: usize, seed: u64) -> Vec<[f32; 3]> {
+    /// Uniform numbers in [0, 1) from `seed` (splitmix64), for the balancing's tests too.
+    pub(crate) fn uniform(seed: u64) -> impl FnMut() -> f32 {
         let mut s = seed;
-        let mut rnd = move || {
+        move || {
             s = s.wrapping_add(0x9e37_79b9_7f4a_7c15);
             let mut z = s;
             z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
             z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
-            ((z ^ (z >> 31)) >> 40) as f32 / (1u64 << 24) as f32 - 0.5
-        };
+            ((z ^ (z >> 31)) >> 40) as f32 / (1u64 << 24) as f32
+        }
+    }
+
+    fn noise(n: usize, seed: u64) -> Vec<[f32; 3]> {
+        let mut u = uniform(seed);
+        let mut rnd = move || u() - 0.5;
         (0..n).map(|_| [rnd(), rnd() * 1e-3, rnd() * 7.0]).collect()
     }
 
