@@ -25,6 +25,7 @@ use rayon::prelude::*;
 use crate::median::{self, Extent, extent};
 use crate::nearest::prefetch;
 use crate::photon::{AXIS_LEAF, Photon};
+use crate::presorted::{PRESORTED_MAX, Rule, balance_presorted};
 
 /// Nodes in the left subtree of a left-balanced (complete) binary tree of `m` nodes.
 pub fn left_subtree_size(m: usize) -> usize {
@@ -57,15 +58,23 @@ pub fn heap_to_inorder(i: usize, n: usize) -> usize {
 const PARALLEL_MIN: usize = 1 << 15;
 
 /// The median split of `ps` at `k` on `axis`, and the boxes of its halves; when both halves
-/// are leaves (at most `leaf` photons) only the selection, as leaves need no box.
+/// are leaves (at most `leaf` photons) or short enough to be presorted, only the selection, as
+/// those need no box.
 fn split_at(ps: &mut [Photon], k: usize, axis: usize, leaf: usize) -> (Extent, Extent) {
-    if k <= leaf && ps.len() - k - 1 <= leaf {
+    let boxless = leaf.max(PRESORTED_MAX);
+    if k <= boxless && ps.len() - k - 1 <= boxless {
         median::select(ps, k, axis);
         (Extent::EMPTY, Extent::EMPTY)
     } else {
         median::split(ps, k, axis)
     }
 }
+
+/// The heap's split: the left-balanced tree's left subtree, down to single photons.
+const HEAP: Rule = Rule {
+    rank: left_subtree_size,
+    leaf: 1,
+};
 
 /// Step 1: rearranges `ps` into the in-order layout of a left-balanced kd-tree and stores
 /// each node's split axis in its flags (AXIS_LEAF for nodes without children).
@@ -75,8 +84,8 @@ fn inorder_balance(ps: &mut [Photon], ext: Extent) {
     if m == 0 {
         return;
     }
-    if m == 1 {
-        ps[0].set_axis(AXIS_LEAF);
+    if m <= PRESORTED_MAX {
+        balance_presorted(ps, HEAP);
         return;
     }
     let axis = ext.largest_axis();
@@ -314,6 +323,14 @@ fn bucketed(ps: &mut [Photon], bucket: usize, ext: Extent) {
         ps.iter_mut().for_each(|p| p.set_axis(AXIS_LEAF));
         return;
     }
+    if m <= PRESORTED_MAX {
+        let rule = Rule {
+            rank: |m| m / 2,
+            leaf: bucket,
+        };
+        balance_presorted(ps, rule);
+        return;
+    }
     let axis = ext.largest_axis();
     let mid = m / 2;
     let (left_ext, right_ext) = split_at(ps, mid, axis, bucket);
@@ -511,8 +528,8 @@ mod tests {
             if m == 0 {
                 return;
             }
-            if m == 1 {
-                ps[0].set_axis(AXIS_LEAF);
+            if m <= PRESORTED_MAX {
+                balance_presorted(ps, HEAP);
                 return;
             }
             let a = axis(ps);
@@ -551,6 +568,14 @@ mod tests {
             let m = ps.len();
             if m <= bucket {
                 ps.iter_mut().for_each(|p| p.set_axis(AXIS_LEAF));
+                return;
+            }
+            if m <= PRESORTED_MAX {
+                let rule = Rule {
+                    rank: |m| m / 2,
+                    leaf: bucket,
+                };
+                balance_presorted(ps, rule);
                 return;
             }
             let a = axis(ps);

@@ -40,6 +40,7 @@ mod median;
 mod merge;
 mod nearest;
 mod photon;
+mod presorted;
 mod rgbe;
 mod unbalanced;
 mod within;

@@ -156,7 +156,11 @@ fn split_on<const A: usize>(ps: &mut [Photon], k: usize) -> (Extent, Extent) {
 /// short: for a split whose halves are leaves, which need no box.
 pub(crate) fn select(ps: &mut [Photon], k: usize, axis: usize) {
     if ps.len() < SAMPLED_MIN {
-        ps.select_nth_unstable_by(k, |a, b| a.position[axis].total_cmp(&b.position[axis]));
+        match axis {
+            0 => select_std::<0>(ps, k),
+            1 => select_std::<1>(ps, k),
+            _ => select_std::<2>(ps, k),
+        }
     } else {
         split(ps, k, axis);
     }
@@ -164,8 +168,19 @@ pub(crate) fn select(ps: &mut [Photon], k: usize, axis: usize) {
 
 /// The standard library's selection, then both sides scanned.
 fn select_and_scan<const A: usize>(ps: &mut [Photon], k: usize) -> (Extent, Extent) {
-    ps.select_nth_unstable_by(k, |a, b| a.position[A].total_cmp(&b.position[A]));
+    select_std::<A>(ps, k);
     (extent(&ps[..k]), extent(&ps[k + 1..]))
+}
+
+/// The standard library's selection on axis `A`. Positions are finite, so `<` orders them
+/// (cheaper than `total_cmp`'s integer transform per comparison).
+#[inline(always)]
+fn select_std<const A: usize>(ps: &mut [Photon], k: usize) {
+    ps.select_nth_unstable_by(k, |a, b| {
+        a.position[A]
+            .partial_cmp(&b.position[A])
+            .unwrap_or(std::cmp::Ordering::Equal)
+    });
 }
 
 /// Floyd and Rivest's sample size, n^(2/3) / 2, from 64 to 2^15 keys (n >= SAMPLED_MIN).
