@@ -59,12 +59,14 @@ const PARALLEL_MIN: usize = 1 << 15;
 
 /// The median split of `ps` at `k` on `axis`, and the boxes of its halves; when both halves
 /// are leaves (at most `leaf` photons) or short enough to be presorted, only the selection, as
-/// those need no box.
-fn split_at(ps: &mut [Photon], k: usize, axis: usize, leaf: usize) -> (Extent, Extent) {
+/// those need no box. The root's split (`root`) is shared by two tasks.
+fn split_at(ps: &mut [Photon], k: usize, axis: usize, leaf: usize, root: bool) -> (Extent, Extent) {
     let boxless = leaf.max(PRESORTED_MAX);
     if k <= boxless && ps.len() - k - 1 <= boxless {
         median::select(ps, k, axis);
         (Extent::EMPTY, Extent::EMPTY)
+    } else if root {
+        median::split_shared(ps, k, axis)
     } else {
         median::split(ps, k, axis)
     }
@@ -78,8 +80,8 @@ const HEAP: Rule = Rule {
 
 /// Step 1: rearranges `ps` into the in-order layout of a left-balanced kd-tree and stores
 /// each node's split axis in its flags (AXIS_LEAF for nodes without children).
-/// `ext` is the box of `ps`.
-fn inorder_balance(ps: &mut [Photon], ext: Extent) {
+/// `ext` is the box of `ps`; `root` whether `ps` is the whole tree.
+fn inorder_balance(ps: &mut [Photon], ext: Extent, root: bool) {
     let m = ps.len();
     if m == 0 {
         return;
@@ -91,18 +93,18 @@ fn inorder_balance(ps: &mut [Photon], ext: Extent) {
     let axis = ext.largest_axis();
     let l = left_subtree_size(m);
     // Halves of at most one photon are leaves.
-    let (left_ext, right_ext) = split_at(ps, l, axis, 1);
+    let (left_ext, right_ext) = split_at(ps, l, axis, 1, root);
     ps[l].set_axis(axis as u16);
     let (left, rest) = ps.split_at_mut(l);
     let right = &mut rest[1..];
     if m >= PARALLEL_MIN {
         rayon::join(
-            || inorder_balance(left, left_ext),
-            || inorder_balance(right, right_ext),
+            || inorder_balance(left, left_ext, false),
+            || inorder_balance(right, right_ext, false),
         );
     } else {
-        inorder_balance(left, left_ext);
-        inorder_balance(right, right_ext);
+        inorder_balance(left, left_ext, false);
+        inorder_balance(right, right_ext, false);
     }
 }
 
@@ -277,7 +279,7 @@ impl Cycles {
 pub fn balance(photons: &mut [Photon]) {
     let n = photons.len();
     let ((), cycles) = rayon::join(
-        || inorder_balance(photons, extent(photons)),
+        || inorder_balance(photons, extent(photons), true),
         || Cycles::of(n),
     );
     inorder_to_heap(photons, cycles);
@@ -316,8 +318,8 @@ pub(crate) fn check_heap(photons: &[Photon]) -> Result<(), (usize, &'static str)
     Ok(())
 }
 
-/// `ext` is the box of `ps`.
-fn bucketed(ps: &mut [Photon], bucket: usize, ext: Extent) {
+/// `ext` is the box of `ps`; `root` whether `ps` is the whole tree.
+fn bucketed(ps: &mut [Photon], bucket: usize, ext: Extent, root: bool) {
     let m = ps.len();
     if m <= bucket {
         ps.iter_mut().for_each(|p| p.set_axis(AXIS_LEAF));
@@ -333,18 +335,18 @@ fn bucketed(ps: &mut [Photon], bucket: usize, ext: Extent) {
     }
     let axis = ext.largest_axis();
     let mid = m / 2;
-    let (left_ext, right_ext) = split_at(ps, mid, axis, bucket);
+    let (left_ext, right_ext) = split_at(ps, mid, axis, bucket, root);
     ps[mid].set_axis(axis as u16);
     let (left, rest) = ps.split_at_mut(mid);
     let right = &mut rest[1..];
     if m >= PARALLEL_MIN {
         rayon::join(
-            || bucketed(left, bucket, left_ext),
-            || bucketed(right, bucket, right_ext),
+            || bucketed(left, bucket, left_ext, false),
+            || bucketed(right, bucket, right_ext, false),
         );
     } else {
-        bucketed(left, bucket, left_ext);
-        bucketed(right, bucket, right_ext);
+        bucketed(left, bucket, left_ext, false);
+        bucketed(right, bucket, right_ext, false);
     }
 }
 
@@ -353,7 +355,7 @@ fn bucketed(ps: &mut [Photon], bucket: usize, ext: Extent) {
 /// `lo + (hi - lo) / 2`; the left half is `[lo, mid)`), stopping at ranges of at most
 /// `bucket` photons, which stay unordered. One pass, no permutation, no extra memory.
 pub fn balance_bucketed(photons: &mut [Photon], bucket: usize) {
-    bucketed(photons, bucket.max(1), extent(photons));
+    bucketed(photons, bucket.max(1), extent(photons), true);
 }
 
 /// Checks the bucketed layout (every photon inside the box of its ancestors' splits).
@@ -523,7 +525,17 @@ mod tests {
             }
         }
 
-        fn inorder(ps: &mut [Photon]) {
+        /// The root's split is shared by two tasks, as in the library; the arrangement of
+        /// `median::split_shared` depends on the segment only.
+        fn split(ps: &mut [Photon], k: usize, axis: usize, root: bool) {
+            if root {
+                median::split_shared(ps, k, axis);
+            } else {
+                median::split(ps, k, axis);
+            }
+        }
+
+        fn inorder(ps: &mut [Photon], root: bool) {
             let m = ps.len();
             if m == 0 {
                 return;
@@ -534,15 +546,15 @@ mod tests {
             }
             let a = axis(ps);
             let l = left_subtree_size(m);
-            median::split(ps, l, a);
+            split(ps, l, a, root);
             ps[l].set_axis(a as u16);
             let (left, rest) = ps.split_at_mut(l);
-            inorder(left);
-            inorder(&mut rest[1..]);
+            inorder(left, false);
+            inorder(&mut rest[1..], false);
         }
 
         pub fn heap(ps: &mut [Photon]) {
-            inorder(ps);
+            inorder(ps, true);
             let n = ps.len();
             let mut moved = vec![false; n];
             for start in 0..n {
@@ -564,7 +576,7 @@ mod tests {
             }
         }
 
-        pub fn bucketed(ps: &mut [Photon], bucket: usize) {
+        pub fn bucketed(ps: &mut [Photon], bucket: usize, root: bool) {
             let m = ps.len();
             if m <= bucket {
                 ps.iter_mut().for_each(|p| p.set_axis(AXIS_LEAF));
@@ -580,11 +592,11 @@ mod tests {
             }
             let a = axis(ps);
             let mid = m / 2;
-            median::split(ps, mid, a);
+            split(ps, mid, a, root);
             ps[mid].set_axis(a as u16);
             let (left, rest) = ps.split_at_mut(mid);
-            bucketed(left, bucket);
-            bucketed(&mut rest[1..], bucket);
+            bucketed(left, bucket, false);
+            bucketed(&mut rest[1..], bucket, false);
         }
     }
 
@@ -634,12 +646,14 @@ mod tests {
             ((1 << 16) - 1, 6),
             ((1 << 18) + 1001, 7),
             (600_000, 8),
+            // The root's split shared by two tasks.
+            (median::SHARED_MIN + 3, 9),
         ] {
             let input = caustic_like(n, seed);
             let mut want_heap = input.clone();
             reference::heap(&mut want_heap);
             let mut want_bucketed = input.clone();
-            reference::bucketed(&mut want_bucketed, 32);
+            reference::bucketed(&mut want_bucketed, 32, true);
             for threads in [1, 2] {
                 let mut heap = input.clone();
                 pool(threads).install(|| balance(&mut heap));

@@ -152,6 +152,72 @@ fn split_on<const A: usize>(ps: &mut [Photon], k: usize) -> (Extent, Extent) {
     (left.union(ml), right.union(mr))
 }
 
+/// Segments at least this long are split by [`split_shared`] when asked (the root).
+pub(crate) const SHARED_MIN: usize = 1 << 20;
+
+/// As [`split`], with the work shared by two tasks, for the root's split (no other work can
+/// overlap it): each half of the segment is split three ways (below, between and above the
+/// pivots) on its own, then three exchanges of adjacent runs bring the classes together, and
+/// the few between the pivots are split as in [`split`]. The halves are fixed (n / 2), so the
+/// arrangement is the same on any number of threads; it is not [`split`]'s. Segments shorter
+/// than [`SHARED_MIN`] go to [`split`].
+pub(crate) fn split_shared(ps: &mut [Photon], k: usize, axis: usize) -> (Extent, Extent) {
+    if ps.len() < SHARED_MIN {
+        return split(ps, k, axis);
+    }
+    match axis {
+        0 => split_shared_on::<0>(ps, k),
+        1 => split_shared_on::<1>(ps, k),
+        _ => split_shared_on::<2>(ps, k),
+    }
+}
+
+fn split_shared_on<const A: usize>(ps: &mut [Photon], k: usize) -> (Extent, Extent) {
+    let n = ps.len();
+    let h = n / 2;
+    let (lower, upper) = pivots::<A>(ps, k);
+    // Each half ends as [below | between | above]: (below, between, box below, box above).
+    let three_ways = |half: &mut [Photon]| {
+        let (kept, above) = partition::<A, false>(half, |key| key <= upper);
+        let (below, boxed) = partition::<A, true>(&mut half[..kept], |key| key < lower);
+        (below, kept - below, boxed, above)
+    };
+    let (first, second) = ps.split_at_mut(h);
+    let ((a1, m1, below1, above1), (a2, m2, below2, above2)) =
+        rayon::join(|| three_ways(first), || three_ways(second));
+    let b1 = h - a1 - m1;
+    // [A1 M1 B1 A2 M2 B2] -> [A1 M1 A2 B1 M2 B2] -> [A1 A2 M1 B1 M2 B2] -> [A1 A2 M1 M2 B1 B2].
+    exchange(ps, a1 + m1, b1, a2);
+    exchange(ps, a1, m1, a2);
+    exchange(ps, a1 + a2 + m1, b1, m2);
+    let (below, above) = (a1 + a2, a1 + a2 + m1 + m2);
+    if k < below || k >= above {
+        return select_and_scan::<A>(ps, k);
+    }
+    let middle = &mut ps[below..above];
+    let (ml, mr) = if middle.len() > h {
+        select_and_scan::<A>(middle, k - below)
+    } else {
+        split_on::<A>(middle, k - below)
+    };
+    (
+        below1.union(below2).union(ml),
+        above1.union(above2).union(mr),
+    )
+}
+
+/// Puts the run of `y` photons at `p + x` before the run of `x` photons at `p` (the order
+/// within each run is not kept): the shorter run is swapped with the far end of the longer,
+/// in parallel parts.
+fn exchange(ps: &mut [Photon], p: usize, x: usize, y: usize) {
+    let t = x.min(y);
+    let (front, back) = ps.split_at_mut(p + x + y - t);
+    front[p..p + t]
+        .par_chunks_mut(1 << 16)
+        .zip(back[..t].par_chunks_mut(1 << 16))
+        .for_each(|(a, b)| a.swap_with_slice(b));
+}
+
 /// As [`split`] (the same arrangement), without scanning for the boxes when the segment is
 /// short: for a split whose halves are leaves, which need no box.
 pub(crate) fn select(ps: &mut [Photon], k: usize, axis: usize) {
@@ -336,8 +402,15 @@ pub(crate) mod tests {
     /// photons, rank k at k with no key above it before it and none below it after, and the
     /// boxes of the two sides exact.
     fn check_split(input: &[Photon], k: usize, axis: usize) {
+        check_split_by(split, input, k, axis);
+    }
+
+    type Split = fn(&mut [Photon], usize, usize) -> (Extent, Extent);
+
+    /// As [`check_split`], for the split `by`.
+    fn check_split_by(by: Split, input: &[Photon], k: usize, axis: usize) {
         let mut ps = input.to_vec();
-        let (left, right) = split(&mut ps, k, axis);
+        let (left, right) = by(&mut ps, k, axis);
         let mut kinds: Vec<u16> = ps.iter().map(|p| p.kind()).collect();
         kinds.sort_unstable();
         let mut want: Vec<u16> = input.iter().map(|p| p.kind()).collect();
@@ -441,6 +514,45 @@ pub(crate) mod tests {
                 for axis in 0..3 {
                     check_split(&input, k, axis);
                 }
+            }
+        }
+    }
+
+    /// The root's shared split is a selection with exact boxes, and arranges the photons the
+    /// same on one thread and on two: spread keys, ties, and keys whose sampled positions hold
+    /// the largest ones (the pivots miss rank k: the standard selection takes over).
+    #[test]
+    fn shared_split_is_a_selection_the_same_on_any_thread_count() {
+        let n = SHARED_MIN + 1001;
+        let stride = n / sample_size(n);
+        let cases: Vec<Vec<[f32; 3]>> = vec![
+            noise(n, 11),
+            (0..n)
+                .map(|i| [(i % 5) as f32, 0.0, (i % 3) as f32])
+                .collect(),
+            (0..n)
+                .map(|i| {
+                    let x = if i % stride == stride / 2 { 1e7 } else { 0.5 };
+                    [x, i as f32, 0.0]
+                })
+                .collect(),
+        ];
+        let pool = |threads| {
+            rayon::ThreadPoolBuilder::new()
+                .num_threads(threads)
+                .build()
+                .unwrap()
+        };
+        for c in &cases {
+            let input = photons(c);
+            for (k, axis) in [(n / 2, 0), (n / 3, 2), (n - 1, 1)] {
+                check_split_by(split_shared, &input, k, axis);
+                let on = |threads| {
+                    let mut ps = input.clone();
+                    pool(threads).install(|| split_shared(&mut ps, k, axis));
+                    ps
+                };
+                assert!(on(1) == on(2), "k {k}, axis {axis}");
             }
         }
     }
