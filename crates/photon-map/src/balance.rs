@@ -7,18 +7,20 @@
 //!    as the left-balanced tree's in-order layout. The selection ([`median::split`]) also
 //!    returns the boxes of the two halves, so only the whole array's box is scanned (in
 //!    parallel parts). The halves are independent, so large ones are split across threads
-//!    with `rayon::join`.
+//!    with `rayon::join`; the root's split itself is shared by two tasks
+//!    ([`median::split_shared`]). Segments of at most [`PRESORTED_MAX`] photons are balanced
+//!    whole from index lists sorted once per axis ([`balance_presorted`]).
 //! 2. Permute the in-order layout to heap order (node i at index i-1, children 2i, 2i+1) by
 //!    following the permutation's cycles, in parallel (see [`inorder_to_heap`]).
 //!
 //! Every step computes exactly what the serial algorithm does (min and max are exact, each
-//! segment's selection runs on one thread, the permutation is fixed), so the bytes are the
-//! same with any number of threads.
+//! segment's arrangement depends only on its photons, the root's halves are fixed, the
+//! permutation is fixed), so the bytes are the same with any number of threads.
 //!
 //! Peak extra memory: two bits a photon for the permutation's cycles (n/4 bytes, 1.25 % of
 //! the 20-byte records) and a few hundred bytes per 4096 photons of its long cycles, the
-//! selection's sample (at most 128 KiB a thread), the recursion's O(log n) stack, and
-//! rayon's threads. Time O(n log n).
+//! selection's sample (at most 128 KiB a thread), the presorted lists (about 130 KiB a
+//! thread), the recursion's O(log n) stack, and rayon's threads. Time O(n log n).
 
 use rayon::prelude::*;
 
