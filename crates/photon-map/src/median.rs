@@ -33,32 +33,35 @@ impl Extent {
         hi: [f32::NEG_INFINITY; 4],
     };
 
-    /// The box of both (exact: min and max, so any grouping gives the same).
+    /// The box of both (exact: min and max, so any grouping gives the same extents).
     pub fn union(self, o: Extent) -> Extent {
         Extent {
             lo: std::array::from_fn(|k| {
-                if o.lo[k] < self.lo[k] {
-                    o.lo[k]
-                } else {
+                if self.lo[k] < o.lo[k] {
                     self.lo[k]
+                } else {
+                    o.lo[k]
                 }
             }),
             hi: std::array::from_fn(|k| {
-                if o.hi[k] > self.hi[k] {
-                    o.hi[k]
-                } else {
+                if self.hi[k] > o.hi[k] {
                     self.hi[k]
+                } else {
+                    o.hi[k]
                 }
             }),
         }
     }
 
-    /// Takes in a point (its four lanes).
+    /// Takes in a point (its four lanes). Written as "keep the bound unless the point is
+    /// beyond it" (the operand order of SSE's minps and maxps), so each bound is updated in
+    /// its register, with no copy; for finite coordinates this is min and max (of equal
+    /// values, only the sign of a zero can differ, which no extent sees).
     #[inline(always)]
     fn add(&mut self, v: [f32; 4]) {
         for (k, &x) in v.iter().enumerate() {
-            self.lo[k] = if x < self.lo[k] { x } else { self.lo[k] };
-            self.hi[k] = if x > self.hi[k] { x } else { self.hi[k] };
+            self.lo[k] = if self.lo[k] < x { self.lo[k] } else { x };
+            self.hi[k] = if self.hi[k] > x { self.hi[k] } else { x };
         }
     }
 
