@@ -136,13 +136,8 @@ fn split_on<const A: usize>(ps: &mut [Photon], k: usize) -> (Extent, Extent) {
         return select_and_scan::<A>(ps, k);
     }
     let (lower, upper) = pivots::<A>(ps, k);
-    // Pass 1: keys above `upper` to the right; pass 2: of the rest, keys below `lower` left.
-    let (above, right) = partition::<A, false>(ps, |key| key <= upper);
-    if k >= above {
-        return select_and_scan::<A>(ps, k);
-    }
-    let (below, left) = partition::<A, true>(&mut ps[..above], |key| key < lower);
-    if k < below {
+    let (below, above, left, right) = three_ways::<A>(ps, lower, upper);
+    if k < below || k >= above {
         return select_and_scan::<A>(ps, k);
     }
     let middle = &mut ps[below..above];
@@ -180,14 +175,12 @@ fn split_shared_on<const A: usize>(ps: &mut [Photon], k: usize) -> (Extent, Exte
     let h = n / 2;
     let (lower, upper) = pivots::<A>(ps, k);
     // Each half ends as [below | between | above]: (below, between, box below, box above).
-    let three_ways = |half: &mut [Photon]| {
-        let (kept, above) = partition::<A, false>(half, |key| key <= upper);
-        let (below, boxed) = partition::<A, true>(&mut half[..kept], |key| key < lower);
-        (below, kept - below, boxed, above)
-    };
     let (first, second) = ps.split_at_mut(h);
-    let ((a1, m1, below1, above1), (a2, m2, below2, above2)) =
-        rayon::join(|| three_ways(first), || three_ways(second));
+    let ((a1, k1, below1, above1), (a2, k2, below2, above2)) = rayon::join(
+        || three_ways::<A>(first, lower, upper),
+        || three_ways::<A>(second, lower, upper),
+    );
+    let (m1, m2) = (k1 - a1, k2 - a2);
     let b1 = h - a1 - m1;
     // [A1 M1 B1 A2 M2 B2] -> [A1 M1 A2 B1 M2 B2] -> [A1 A2 M1 B1 M2 B2] -> [A1 A2 M1 M2 B1 B2].
     exchange(ps, a1 + m1, b1, a2);
@@ -286,24 +279,144 @@ fn pivots<const A: usize>(ps: &[Photon], k: usize) -> (f32, f32) {
     (lower, upper)
 }
 
+/// Segments at least this long (beyond the caches) are split three ways in one pass
+/// ([`three_ways`]).
+const COMPACT_MIN: usize = 1 << 21;
+
+/// Splits `ps` three ways by key: those below `lower`, those from `lower` to `upper`, those
+/// above `upper`; returns where the second and third groups start and the boxes of the first
+/// and third.
+///
+/// Two block partitions: keys above `upper` to the right, then, of the rest, keys below
+/// `lower` to the left. A segment of [`COMPACT_MIN`] photons or more, which the caches do not
+/// hold, is done in one pass instead: each block the first partition finishes on the left is
+/// compacted at once, while in the cache, its keys below `lower` moved down to the end of the
+/// first group and the others (a few percent) set aside, to be put back after it. If the set
+/// aside outgrows a sixteenth of the segment (many keys between the pivots), they are put
+/// back and the second partition runs as usual.
+fn three_ways<const A: usize>(
+    ps: &mut [Photon],
+    lower: f32,
+    upper: f32,
+) -> (usize, usize, Extent, Extent) {
+    let mut right = Extent::EMPTY;
+    if ps.len() >= COMPACT_MIN {
+        let mut compact = Compact::<A>::new(lower, ps.len() / 16);
+        let above = partition::<A>(
+            ps,
+            |key| key <= upper,
+            |ps, block| compact.block(ps, block),
+            |others| right = right.union(extent(others)),
+        );
+        if let Some((below, left)) = compact.finish(ps) {
+            return (below, above, left, right);
+        }
+        let mut left = Extent::EMPTY;
+        let below = partition::<A>(
+            &mut ps[..above],
+            |key| key < lower,
+            |ps, block| left = left.union(extent(&ps[block])),
+            |_| {},
+        );
+        return (below, above, left, right);
+    }
+    let above = partition::<A>(
+        ps,
+        |key| key <= upper,
+        |_, _| {},
+        |others| right = right.union(extent(others)),
+    );
+    let mut left = Extent::EMPTY;
+    let below = partition::<A>(
+        &mut ps[..above],
+        |key| key < lower,
+        |ps, block| left = left.union(extent(&ps[block])),
+        |_| {},
+    );
+    (below, above, left, right)
+}
+
+/// The one-pass compaction of [`three_ways`]: `ps[..low]` holds the keys below `lower` seen
+/// so far, `set_aside` the others kept, and `ps[low..]` up to the block being finished is free.
+struct Compact<const A: usize> {
+    lower: f32,
+    low: usize,
+    low_box: Extent,
+    set_aside: Vec<Photon>,
+    gave_up: bool,
+}
+
+impl<const A: usize> Compact<A> {
+    fn new(lower: f32, cap: usize) -> Self {
+        Compact {
+            lower,
+            low: 0,
+            low_box: Extent::EMPTY,
+            set_aside: Vec::with_capacity(cap),
+            gave_up: false,
+        }
+    }
+
+    /// Takes in a finished block of kept photons (`ps[block]`, which starts where the free
+    /// part ends).
+    fn block(&mut self, ps: &mut [Photon], block: std::ops::Range<usize>) {
+        if self.gave_up {
+            return;
+        }
+        debug_assert_eq!(self.low + self.set_aside.len(), block.start);
+        if self.set_aside.len() + block.len() > self.set_aside.capacity() {
+            // Too many between the pivots: put them back, leave the rest to a second pass.
+            let back = self.low..block.start;
+            ps[back].copy_from_slice(&self.set_aside);
+            self.gave_up = true;
+            return;
+        }
+        let start = self.low;
+        for j in block {
+            let p = ps[j];
+            // Rare (a few percent of the keys): a well predicted branch.
+            if p.position[A] < self.lower {
+                ps[self.low] = p;
+                self.low += 1;
+            } else {
+                self.set_aside.push(p);
+            }
+        }
+        self.low_box = self.low_box.union(extent(&ps[start..self.low]));
+    }
+
+    /// Puts the set-aside photons back after the low ones: the first group's end and box, or
+    /// None if it gave up (then `ps` holds what the partition alone leaves).
+    fn finish(self, ps: &mut [Photon]) -> Option<(usize, Extent)> {
+        if self.gave_up {
+            return None;
+        }
+        ps[self.low..self.low + self.set_aside.len()].copy_from_slice(&self.set_aside);
+        Some((self.low, self.low_box))
+    }
+}
+
 /// Photons classified per block by [`partition`].
 const BLOCK: usize = 128;
 
 /// Branchless block partition (Edelkamp and Weiss's BlockQuicksort, a Hoare partition): the
 /// photons whose key passes `keep` end up first (in some order), the others after them.
-/// Returns how many were kept and the box of the kept photons (`BOX_OF_KEPT`) or of the
-/// others. A block of photons at each end is classified without branches, recording the
-/// offsets of those on the wrong side, and the two lists are swapped pairwise. Every photon
-/// is read once and only the misplaced are written, half the memory traffic of a Lomuto
-/// partition. A block is added to the box when it is done (all its photons on one side),
-/// while it is still in the cache: boxing while classifying would take a choice between two
-/// floats per photon, which the compiler makes a branch that random keys mispredict.
+/// Returns how many were kept. A block of photons at each end is classified without branches,
+/// recording the offsets of those on the wrong side, and the two lists are swapped pairwise.
+/// Every photon is read once and only the misplaced are written, half the memory traffic of a
+/// Lomuto partition. Each block, once done (all its photons on one side), is handed over while
+/// it is still in the cache: `kept_done(ps, range)` for the kept side (blocks in order from
+/// the start, the last range ending where the kept photons end), `others_done(photons)` for
+/// the other. That is where boxes are taken: boxing while classifying would take a choice
+/// between two floats per photon, which the compiler makes a branch that random keys
+/// mispredict.
 #[inline(always)]
-fn partition<const A: usize, const BOX_OF_KEPT: bool>(
+fn partition<const A: usize>(
     ps: &mut [Photon],
     keep: impl Fn(f32) -> bool,
-) -> (usize, Extent) {
-    let mut boxed = Extent::EMPTY;
+    mut kept_done: impl FnMut(&mut [Photon], std::ops::Range<usize>),
+    mut others_done: impl FnMut(&[Photon]),
+) -> usize {
     let (mut l, mut r) = (0, ps.len());
     let mut wrong_l = [0u8; BLOCK];
     let mut wrong_r = [0u8; BLOCK];
@@ -336,27 +449,19 @@ fn partition<const A: usize, const BOX_OF_KEPT: bool>(
         (num_l, num_r) = (num_l - num, num_r - num);
         (start_l, start_r) = (start_l + num, start_r + num);
         if num_l == 0 {
-            if BOX_OF_KEPT {
-                boxed = boxed.union(extent(&ps[l..l + BLOCK]));
-            }
+            kept_done(ps, l..l + BLOCK);
             l += BLOCK;
         }
         if num_r == 0 {
-            if !BOX_OF_KEPT {
-                boxed = boxed.union(extent(&ps[r - BLOCK..r]));
-            }
+            others_done(&ps[r - BLOCK..r]);
             r -= BLOCK;
         }
     }
     // The rest (under three blocks, some of it classified already) by a Lomuto partition.
-    let rest = &mut ps[l..r];
-    let kept = partition_lomuto::<A>(rest, keep);
-    let side = if BOX_OF_KEPT {
-        &rest[..kept]
-    } else {
-        &rest[kept..]
-    };
-    (l + kept, boxed.union(extent(side)))
+    let kept = partition_lomuto::<A>(&mut ps[l..r], keep);
+    others_done(&ps[l + kept..r]);
+    kept_done(ps, l..l + kept);
+    l + kept
 }
 
 /// Branchless Lomuto partition, as [`partition`] without the box (for short ranges).
@@ -556,6 +661,29 @@ pub(crate) mod tests {
                     ps
                 };
                 assert!(on(1) == on(2), "k {k}, axis {axis}");
+            }
+        }
+    }
+
+    /// A segment beyond the caches is split three ways in one pass (its kept blocks compacted
+    /// as they finish), or, when too many keys lie between the pivots, in two: spread keys,
+    /// keys of two values (the compaction gives up), and a plane.
+    #[test]
+    fn one_pass_split_is_a_selection_with_exact_boxes() {
+        let n = COMPACT_MIN + 3;
+        let cases: Vec<Vec<[f32; 3]>> = vec![
+            noise(n, 21),
+            (0..n)
+                .map(|i| [(i % 2) as f32, 0.5, (i % 7) as f32])
+                .collect(),
+            (0..n)
+                .map(|i| [(i * 7919 % 100_003) as f32, 0.0, 1.0])
+                .collect(),
+        ];
+        for c in &cases {
+            let input = photons(c);
+            for (k, axis) in [(n / 2, 0), (n / 3, 2), (n - 1, 0)] {
+                check_split(&input, k, axis);
             }
         }
     }
