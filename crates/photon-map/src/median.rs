@@ -8,9 +8,12 @@
 //! rest, about half) sends those below the lower pivot left, and the few in between (a few
 //! percent) are split the same way, recursively. Each pass adds the photons it places for good
 //! to that side's box. So a split reads the segment about 1.5 times, where a quickselect
-//! (`select_nth_unstable`) reads it two to three times and the box then takes one more. When the
-//! pivots miss rank k (an unlucky sample, many equal keys) the segment is selected by the
-//! standard library and its sides scanned: slower, as correct.
+//! (`select_nth_unstable`) reads it two to three times and the box then takes one more. A
+//! segment the caches cannot hold is read once: the first pass compacts each block it finishes
+//! on the left while the block is in the cache ([`three_ways`]). When the pivots miss rank k
+//! (an unlucky sample, many equal keys) the segment is selected by the standard library and
+//! its sides scanned: slower, as correct. The root's split is shared by two tasks
+//! ([`split_shared`]).
 //!
 //! Everything depends only on the segment's contents, so the bytes are the same whatever
 //! thread runs it.
