@@ -177,13 +177,14 @@ fn split_shared_on<const A: usize>(ps: &mut [Photon], k: usize) -> (Extent, Exte
     let n = ps.len();
     let h = n / 2;
     let (lower, upper) = pivots::<A>(ps, k);
-    // Each half ends as [below | between | above]: (below, between, box below, box above).
+    // Each half ends as [below | between | above] (A, M, B): `three_ways` gives where M and
+    // B start, and the boxes of A and B.
     let (first, second) = ps.split_at_mut(h);
-    let ((a1, k1, below1, above1), (a2, k2, below2, above2)) = rayon::join(
+    let ((a1, b1_start, below1, above1), (a2, b2_start, below2, above2)) = rayon::join(
         || three_ways::<A>(first, lower, upper),
         || three_ways::<A>(second, lower, upper),
     );
-    let (m1, m2) = (k1 - a1, k2 - a2);
+    let (m1, m2) = (b1_start - a1, b2_start - a2);
     let b1 = h - a1 - m1;
     // [A1 M1 B1 A2 M2 B2] -> [A1 M1 A2 B1 M2 B2] -> [A1 A2 M1 B1 M2 B2] -> [A1 A2 M1 M2 B1 B2].
     exchange(ps, a1 + m1, b1, a2);
@@ -303,32 +304,20 @@ fn three_ways<const A: usize>(
     upper: f32,
 ) -> (usize, usize, Extent, Extent) {
     let mut right = Extent::EMPTY;
-    if ps.len() >= COMPACT_MIN {
-        let mut compact = Compact::<A>::new(lower, ps.len() / 16);
-        let above = partition::<A>(
-            ps,
-            |key| key <= upper,
-            |ps, block| compact.block(ps, block),
-            |others| right = right.union(extent(others)),
-        );
-        if let Some((below, left)) = compact.finish(ps) {
-            return (below, above, left, right);
-        }
-        let mut left = Extent::EMPTY;
-        let below = partition::<A>(
-            &mut ps[..above],
-            |key| key < lower,
-            |ps, block| left = left.union(extent(&ps[block])),
-            |_| {},
-        );
-        return (below, above, left, right);
-    }
+    let mut compact = (ps.len() >= COMPACT_MIN).then(|| Compact::<A>::new(lower, ps.len() / 16));
     let above = partition::<A>(
         ps,
         |key| key <= upper,
-        |_, _| {},
+        |ps, block| {
+            if let Some(c) = compact.as_mut() {
+                c.block(ps, block);
+            }
+        },
         |others| right = right.union(extent(others)),
     );
+    if let Some((below, left)) = compact.and_then(|c| c.finish(ps)) {
+        return (below, above, left, right);
+    }
     let mut left = Extent::EMPTY;
     let below = partition::<A>(
         &mut ps[..above],

@@ -32,7 +32,8 @@ pub(crate) struct Rule {
 }
 
 /// The photon's key on an axis as an integer of the same order (`f32::total_cmp`'s), above
-/// its index in the segment: distinct keys, so an unstable sort gives one order.
+/// its index in the segment, which the sort carries along (and keeps in order among equal
+/// keys, being stable).
 #[inline(always)]
 fn sort_key(x: f32, index: usize) -> u64 {
     let b = x.to_bits();
