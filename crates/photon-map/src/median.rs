@@ -335,6 +335,9 @@ struct Compact<const A: usize> {
     low: usize,
     low_box: Extent,
     set_aside: Vec<Photon>,
+    /// The most set aside (not `set_aside.capacity()`, which the allocator may round up: the
+    /// arrangement must depend on the segment only).
+    cap: usize,
     gave_up: bool,
 }
 
@@ -345,6 +348,7 @@ impl<const A: usize> Compact<A> {
             low: 0,
             low_box: Extent::EMPTY,
             set_aside: Vec::with_capacity(cap),
+            cap,
             gave_up: false,
         }
     }
@@ -356,7 +360,7 @@ impl<const A: usize> Compact<A> {
             return;
         }
         debug_assert_eq!(self.low + self.set_aside.len(), block.start);
-        if self.set_aside.len() + block.len() > self.set_aside.capacity() {
+        if self.set_aside.len() + block.len() > self.cap {
             // Too many between the pivots: put them back, leave the rest to a second pass.
             let back = self.low..block.start;
             ps[back].copy_from_slice(&self.set_aside);
