@@ -141,9 +141,16 @@ pub(crate) fn balance_presorted(ps: &mut [Photon], rule: Rule) {
 /// some intermediate order. All slices are as long as `keys`.
 fn radix_sort(keys: &mut [u64], spare: &mut [u64], counts: &Counts, list: &mut [u16]) {
     let n = keys.len();
-    let passes: Vec<usize> = (0..4)
-        .filter(|&d| counts[d][(keys[0] >> (32 + 8 * d)) as usize & 255] as usize != n)
-        .collect();
+    // The bytes not shared by all keys, low to high (no allocation: this runs per segment).
+    let mut passes = [0usize; 4];
+    let mut count = 0;
+    for d in 0..4 {
+        if counts[d][(keys[0] >> (32 + 8 * d)) as usize & 255] as usize != n {
+            passes[count] = d;
+            count += 1;
+        }
+    }
+    let passes = &passes[..count];
     let mut in_spare = false;
     for (p, &d) in passes.iter().enumerate() {
         let shift = 32 + 8 * d;
