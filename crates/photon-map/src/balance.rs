@@ -74,12 +74,6 @@ fn split_at(ps: &mut [Photon], k: usize, axis: usize, leaf: usize, root: bool) -
     }
 }
 
-/// The heap's split: the left-balanced tree's left subtree, down to single photons.
-const HEAP: Rule = Rule {
-    rank: left_subtree_size,
-    leaf: 1,
-};
-
 /// Step 1: rearranges `ps` into the in-order layout of a left-balanced kd-tree and stores
 /// each node's split axis in its flags (AXIS_LEAF for nodes without children).
 /// `ext` is the box of `ps`; `root` whether `ps` is the whole tree.
@@ -89,7 +83,7 @@ fn inorder_balance(ps: &mut [Photon], ext: Extent, root: bool) {
         return;
     }
     if m <= PRESORTED_MAX {
-        balance_presorted(ps, HEAP);
+        balance_presorted(ps, Rule::HEAP);
         return;
     }
     let axis = ext.largest_axis();
@@ -328,11 +322,7 @@ fn bucketed(ps: &mut [Photon], bucket: usize, ext: Extent, root: bool) {
         return;
     }
     if m <= PRESORTED_MAX {
-        let rule = Rule {
-            rank: |m| m / 2,
-            leaf: bucket,
-        };
-        balance_presorted(ps, rule);
+        balance_presorted(ps, Rule::bucketed(bucket));
         return;
     }
     let axis = ext.largest_axis();
@@ -543,7 +533,7 @@ mod tests {
                 return;
             }
             if m <= PRESORTED_MAX {
-                balance_presorted(ps, HEAP);
+                balance_presorted(ps, Rule::HEAP);
                 return;
             }
             let a = axis(ps);
@@ -585,11 +575,7 @@ mod tests {
                 return;
             }
             if m <= PRESORTED_MAX {
-                let rule = Rule {
-                    rank: |m| m / 2,
-                    leaf: bucket,
-                };
-                balance_presorted(ps, rule);
+                balance_presorted(ps, Rule::bucketed(bucket));
                 return;
             }
             let a = axis(ps);

@@ -16,6 +16,7 @@
 
 use bytemuck::Zeroable;
 
+use crate::balance::left_subtree_size;
 use crate::median::Extent;
 use crate::photon::{AXIS_LEAF, Photon};
 
@@ -29,6 +30,22 @@ pub(crate) const PRESORTED_MAX: usize = 2047;
 pub(crate) struct Rule {
     pub rank: fn(usize) -> usize,
     pub leaf: usize,
+}
+
+impl Rule {
+    /// The heap's split: the left-balanced tree's left subtree, down to single photons.
+    pub const HEAP: Rule = Rule {
+        rank: left_subtree_size,
+        leaf: 1,
+    };
+
+    /// The bucketed layout's split: at the middle, down to buckets of at most `bucket`.
+    pub fn bucketed(bucket: usize) -> Rule {
+        Rule {
+            rank: |m| m / 2,
+            leaf: bucket,
+        }
+    }
 }
 
 /// The photon's key on an axis as an integer of the same order (`f32::total_cmp`'s), above
@@ -279,7 +296,6 @@ impl Tree<'_> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::balance::left_subtree_size;
     use crate::median::tests::uniform;
     use glam::Vec3;
 
@@ -342,15 +358,6 @@ mod tests {
         out
     }
 
-    const BUCKETED: Rule = Rule {
-        rank: |m| m / 2,
-        leaf: 32,
-    };
-    const HEAP: Rule = Rule {
-        rank: left_subtree_size,
-        leaf: 1,
-    };
-
     fn photons(n: usize, seed: u64, levels: f32) -> Vec<Photon> {
         let mut rnd = uniform(seed);
         (0..n)
@@ -383,7 +390,7 @@ mod tests {
                     input[1].position[0] = -0.0;
                     input[2].position[0] = 0.0;
                 }
-                for (name, rule) in [("bucketed", BUCKETED), ("heap", HEAP)] {
+                for (name, rule) in [("bucketed", Rule::bucketed(32)), ("heap", Rule::HEAP)] {
                     let want = by_sorting(&input, rule);
                     let mut got = input.clone();
                     balance_presorted(&mut got, rule);
