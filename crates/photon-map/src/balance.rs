@@ -19,7 +19,7 @@
 //!
 //! Peak extra memory: two bits a photon for the permutation's cycles (n/4 bytes, 1.25 % of
 //! the 20-byte records) and a few hundred bytes per 4096 photons of its long cycles, the
-//! selection's sample (at most 128 KiB a thread), the presorted lists (about 130 KiB a
+//! selection's sample (at most 128 KiB a thread), the presorted lists (about 590 KiB a
 //! thread), the recursion's O(log n) stack, and rayon's threads. Time O(n log n).
 
 use rayon::prelude::*;
