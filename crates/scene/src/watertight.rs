@@ -18,43 +18,47 @@ use glam::{Vec3, Vec3A, Vec3Swizzles, Vec4};
 /// triangle record fits one cache line.
 #[derive(Clone, Copy, Debug)]
 pub struct Soa {
-    xs: Vec4,
-    ys: Vec4,
-    zs: Vec4,
+    /// x, y and z of the three vertices (and of the caller's vector).
+    coords: [Vec4; 3],
 }
 
 impl Soa {
     pub fn new(v0: Vec3A, v1: Vec3A, v2: Vec3A, extra: Vec3) -> Soa {
         Soa {
-            xs: Vec4::new(v0.x, v1.x, v2.x, extra.x),
-            ys: Vec4::new(v0.y, v1.y, v2.y, extra.y),
-            zs: Vec4::new(v0.z, v1.z, v2.z, extra.z),
+            coords: [
+                Vec4::new(v0.x, v1.x, v2.x, extra.x),
+                Vec4::new(v0.y, v1.y, v2.y, extra.y),
+                Vec4::new(v0.z, v1.z, v2.z, extra.z),
+            ],
         }
     }
 
     /// Vertex `i` (0, 1 or 2).
     #[inline]
     pub fn vertex(&self, i: usize) -> Vec3A {
-        Vec3A::new(self.xs[i], self.ys[i], self.zs[i])
+        let [x, y, z] = &self.coords;
+        Vec3A::new(x[i], y[i], z[i])
     }
 
     /// The vector given to [`Soa::new`].
     #[inline]
     pub fn extra(&self) -> Vec3 {
-        Vec3::new(self.xs.w, self.ys.w, self.zs.w)
+        let [x, y, z] = &self.coords;
+        Vec3::new(x.w, y.w, z.w)
     }
 }
 
-/// The per-ray part: the ray's origin and the shear that maps its direction to +z, each
-/// number splatted over the three vertex lanes.
+/// The per-ray part: the axes (kx, ky, kz), with kz the direction's largest component, the
+/// origin's coordinates on them and the shear Sx = d_kx / d_kz, Sy = d_ky / d_kz,
+/// Sz = 1 / d_kz, each number splatted over the three vertex lanes. The axes are indices the
+/// test loads the vertices' coordinates by: data, not code (random directions would
+/// mispredict a branch on them).
 #[derive(Clone, Copy, Debug)]
 pub struct RaySpace {
+    /// kx, ky, kz: each below 3.
+    k: [usize; 3],
     origin: [Vec3A; 3],
-    /// Rows: e_kx - Sx e_kz, e_ky - Sy e_kz, Sz e_kz, with kz the direction's largest
-    /// component and Sx = d_kx / d_kz, Sy = d_ky / d_kz, Sz = 1 / d_kz. The zero coefficients
-    /// add exact zeros, so each coordinate is rounded as the paper's A_kx - Sx A_kz is; and
-    /// the choice of axes is data, not code: random directions would mispredict it.
-    shear: [[Vec3A; 3]; 3],
+    shear: [Vec3A; 3],
     /// Index into [`AXES`].
     #[cfg(test)]
     axes: usize,
@@ -85,26 +89,15 @@ impl RaySpace {
         let index = 2 * kz + (d[kz] < 0.0) as usize;
         let (kx, ky, _) = AXES[index];
         let (sx, sy, sz) = (d[kx] / d[kz], d[ky] / d[kz], 1.0 / d[kz]);
-        let mut rows = [[0.0f32; 3]; 3];
-        rows[0][kx] = 1.0;
-        rows[0][kz] = -sx;
-        rows[1][ky] = 1.0;
-        rows[1][kz] = -sy;
-        rows[2][kz] = sz;
+        let o = origin.to_array();
         RaySpace {
+            k: [kx, ky, kz],
             origin: [
-                Vec3A::splat(origin.x),
-                Vec3A::splat(origin.y),
-                Vec3A::splat(origin.z),
+                Vec3A::splat(o[kx]),
+                Vec3A::splat(o[ky]),
+                Vec3A::splat(o[kz]),
             ],
-            // Written out: the nested `map`s were once left as calls, not inlined.
-            shear: [0, 1, 2].map(|i| {
-                [
-                    Vec3A::splat(rows[i][0]),
-                    Vec3A::splat(rows[i][1]),
-                    Vec3A::splat(rows[i][2]),
-                ]
-            }),
+            shear: [Vec3A::splat(sx), Vec3A::splat(sy), Vec3A::splat(sz)],
             #[cfg(test)]
             axes: index,
         }
@@ -146,17 +139,16 @@ pub struct TriangleHit {
 /// The ray against `tri`, both faces; a hit with t in [t_min, t_max].
 #[inline(always)]
 pub fn intersect_soa(ray: &RaySpace, tri: &Soa, t_min: f32, t_max: f32) -> Option<TriangleHit> {
-    let rel = [
-        Vec3A::from_vec4(tri.xs) - ray.origin[0],
-        Vec3A::from_vec4(tri.ys) - ray.origin[1],
-        Vec3A::from_vec4(tri.zs) - ray.origin[2],
-    ];
-    // Ray space, all three vertices at once: A_kx - Sx A_kz, A_ky - Sy A_kz, Sz A_kz, rounded
-    // as the paper's; every vertex by the same operations whichever triangle it is in.
-    let row = |r: &[Vec3A; 3]| rel[0] * r[0] + rel[1] * r[1] + rel[2] * r[2];
-    let x = row(&ray.shear[0]);
-    let y = row(&ray.shear[1]);
-    let z = row(&ray.shear[2]);
+    // The vertices relative to the origin on axes kx, ky, kz. SAFETY: `RaySpace::new` takes
+    // kx and ky from `AXES`, whose entries are all below 3, and kz is 0, 1 or 2.
+    let rel =
+        |i: usize| unsafe { Vec3A::from_vec4(*tri.coords.get_unchecked(ray.k[i])) - ray.origin[i] };
+    let (ax, ay, az) = (rel(0), rel(1), rel(2));
+    // Ray space, all three vertices at once: A_kx - Sx A_kz, A_ky - Sy A_kz, Sz A_kz, as the
+    // paper's; every vertex by the same operations whichever triangle it is in.
+    let x = ax - ray.shear[0] * az;
+    let y = ay - ray.shear[1] * az;
+    let z = ray.shear[2] * az;
     // Lane i: the edge function of the edge opposite vertex i at the origin, twice the signed
     // area seen along the ray, i.e. vertex i's weight times the determinant: p.x q.y - p.y q.x
     // for (p, q) = (c, b), (a, c), (b, a). Swapping p and q negates it exactly (round to
