@@ -176,7 +176,10 @@ impl MediumStack {
     /// Records that the path left the solid of `material` (the latest entry of it).
     pub fn exit(&mut self, material: u32) {
         if let Some(i) = self.media().iter().rposition(|m| m.material == material) {
-            self.media.copy_within(i + 1..self.len, i);
+            // Usually the top (the solid entered last): no move, and no call to memmove.
+            if i + 1 < self.len {
+                self.media.copy_within(i + 1..self.len, i);
+            }
             self.len -= 1;
         }
     }
