@@ -117,7 +117,8 @@ fn record_rays(scene: &Scene, emitter: &Emitter, n: u64) -> Vec<Recorded> {
                 block.push((key, e, rng));
             }
         }
-        block.sort_unstable_by_key(|&(key, ..)| key);
+        // Stable, as the tracer's radix sort: by cell, then in photon order.
+        block.sort_by_key(|&(key, ..)| photon_trace::coherent::cell(key));
         for (_, e, rng) in &mut block {
             let mut first = emitter.light_buffer(e.light).map(|_| e.light);
             trace_photon_observed(scene, e.origin, e.direction, e.power, rng, &mut |r| {

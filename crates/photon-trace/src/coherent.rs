@@ -1,6 +1,7 @@
 //! The order photons of a batch are traced in: by light, then by direction along a Morton
-//! curve over the octahedral map of the sphere, so that photons traced one after another (and
-//! the tasks of a thread) follow neighbouring rays through the same BVH nodes and triangles.
+//! curve over the octahedral map of the sphere (to a 256 x 256 grid of cells; in photon order
+//! within a cell), so that photons traced one after another (and the tasks of a thread) follow
+//! neighbouring rays through the same BVH nodes and triangles.
 //!
 //! The low-discrepancy emission spreads consecutive photon numbers as far apart as it can,
 //! which is the worst order for the caches: on `sphere`, tracing a batch of 65536 photons in
@@ -44,6 +45,51 @@ pub fn direction_key(d: Vec3) -> u32 {
     spread(q(u)) | (spread(q(v)) << 1)
 }
 
+/// What [`sort`] orders keys by: the light and the top 16 bits of the direction key.
+pub fn cell(key: u64) -> u32 {
+    (key >> 32) as u32
+}
+
+/// Sorts `keys` (made in place order) by [`cell`]: by light and the top 16 bits of their direction keys (a
+/// 256 x 256 grid over the octahedral map: about one cell a photon in a block of 65536),
+/// stably, so keys of the same light and cell stay in photon order: the order is a function of
+/// the keys alone. A least significant digit radix sort, a byte a pass over the keys' upper 32
+/// bits, skipping the bytes all keys share (with one light, its two bytes): two passes and a
+/// count. The standard sort of the whole keys was about 300 instructions a photon on
+/// `sphere`. `spare` is scratch.
+pub fn sort(keys: &mut Vec<u64>, spare: &mut Vec<u64>) {
+    let n = keys.len();
+    if n < 2 {
+        return;
+    }
+    let mut counts = [[0u32; 256]; 4];
+    for &k in keys.iter() {
+        for (d, c) in counts.iter_mut().enumerate() {
+            c[(k >> (32 + 8 * d)) as usize & 255] += 1;
+        }
+    }
+    spare.clear();
+    spare.resize(n, 0);
+    for (d, c) in counts.iter().enumerate() {
+        let shift = 32 + 8 * d;
+        if c[(keys[0] >> shift) as usize & 255] as usize == n {
+            continue;
+        }
+        let mut at = [0usize; 256];
+        let mut sum = 0;
+        for (a, &c) in at.iter_mut().zip(c) {
+            *a = sum;
+            sum += c as usize;
+        }
+        for &k in keys.iter() {
+            let b = (k >> shift) as usize & 255;
+            spare[at[b]] = k;
+            at[b] += 1;
+        }
+        std::mem::swap(keys, spare);
+    }
+}
+
 /// The low 16 bits of `x` moved to the even bits.
 fn spread(x: u32) -> u32 {
     let mut x = x & 0xffff;
@@ -59,6 +105,36 @@ mod tests {
 
     fn unit(x: f32, y: f32, z: f32) -> Vec3 {
         Vec3::new(x, y, z).normalize()
+    }
+
+    /// The radix sort is the stable sort by the upper 32 bits, for one light (its bytes
+    /// shared, skipped) and for several, with many keys in the same cell.
+    #[test]
+    fn sort_is_the_stable_sort_by_light_and_cell() {
+        let mut rng = crate::rng::PhotonRng::new(3, 0);
+        for (lights, n) in [(1, 0), (1, 1), (1, 5000), (3, 5000), (300, 20000)] {
+            let keys: Vec<u64> = (0..n)
+                .map(|i| {
+                    let d = unit(
+                        rng.next_f32() - 0.5,
+                        rng.next_f32() - 0.5,
+                        // Some directions repeat: equal cells.
+                        if i % 7 == 0 {
+                            0.25
+                        } else {
+                            rng.next_f32() - 0.5
+                        },
+                    );
+                    let light = (rng.next_f32() * lights as f32) as usize;
+                    key(light, d, i)
+                })
+                .collect();
+            let mut want = keys.clone();
+            want.sort_by_key(|&k| cell(k));
+            let mut got = keys.clone();
+            sort(&mut got, &mut Vec::new());
+            assert_eq!(got, want, "{lights} lights, {n} keys");
+        }
     }
 
     #[test]

@@ -155,14 +155,18 @@ type Emitted = Option<(EmittedPhoton, PhotonRng)>;
 ///
 /// Coherence pays where the triangles do not fit the core's cache: 2 threads, 1e6 photons,
 /// against photon order (`scripts/bench-baseline`): `sphere` (65026 triangles) 1.32x,
-/// `cognac` (131k) 1.33x, but `ring` (3074) 0.93x, the sorting costing more than it saves.
-/// Scenes of fewer than [`COHERENT_TRIANGLES`] triangles are traced in photon order.
+/// `cognac` (131k) 1.33x, but `ring` (3074) 0.93x. With the radix sort, ring in coherent order
+/// still runs 3708 instructions a photon against 3475 in photon order (cachegrind, one
+/// thread: the blocks' buffers, not the sort), for the same L1 misses and 3.5 fewer
+/// mispredicted branches a photon. Scenes of fewer than [`COHERENT_TRIANGLES`] triangles are
+/// traced in photon order.
 #[derive(Default)]
 pub struct Blocks {
     /// What each photon's light emits, and its random stream after emission.
     emitted: Vec<Emitted>,
-    /// The emitted photons' [`coherent::key`]s.
+    /// The emitted photons' [`coherent::key`]s, and the sort's scratch.
     order: Vec<u64>,
+    spare: Vec<u64>,
     traced: Vec<(usize, Fate)>,
     fates: Vec<Fate>,
 }
@@ -173,6 +177,7 @@ impl Blocks {
         Blocks {
             emitted: Vec::with_capacity(photons),
             order: Vec::with_capacity(photons),
+            spare: Vec::with_capacity(photons),
             traced: Vec::with_capacity(photons),
             fates: Vec::with_capacity(photons),
         }
@@ -214,7 +219,7 @@ impl Blocks {
                 let (e, _) = e.as_ref()?;
                 Some(coherent::key(e.light, e.direction, i))
             }));
-        self.order.par_sort_unstable();
+        coherent::sort(&mut self.order, &mut self.spare);
         let (emitted, order) = (&self.emitted, &self.order);
         order
             .par_iter()
