@@ -288,6 +288,28 @@ impl Stack {
     /// Pushes the children in `mask` so that the nearest is on top.
     #[inline(always)]
     fn push_children(&mut self, node: &Node, mask: u32, tnear: &[f32; WIDTH]) {
+        let rest = mask & mask.wrapping_sub(1);
+        if rest != 0 && rest & (rest - 1) == 0 {
+            // Two children, the commonest case: ordered by index, not by a branch on their
+            // distances (which goes either way at random). The same order as the insertion
+            // below: the later lane on top when the distances tie.
+            let lanes = [
+                mask.trailing_zeros() as usize & (WIDTH - 1),
+                rest.trailing_zeros() as usize & (WIDTH - 1),
+            ];
+            let near_first = (tnear[lanes[0]] < tnear[lanes[1]]) as usize;
+            let (far, near) = (lanes[near_first], lanes[1 - near_first]);
+            debug_assert!(self.len + 1 < STACK);
+            // SAFETY: len + 2 <= STACK, as for the insertion below.
+            unsafe {
+                *self.items.get_unchecked_mut(self.len) =
+                    MaybeUninit::new((node.entries[far], tnear[far]));
+                *self.items.get_unchecked_mut(self.len + 1) =
+                    MaybeUninit::new((node.entries[near], tnear[near]));
+            }
+            self.len += 2;
+            return;
+        }
         let start = self.len;
         let mut len = self.len;
         let mut m = mask;
@@ -428,6 +450,42 @@ mod tests {
         let away = BoxRay::new(Vec3A::new(-1.0, 0.5, 0.5), -Vec3A::X, f32::INFINITY);
         assert!(!tree.any(&away, |_, _| Some(0.5)));
         assert!(tree.closest(&away, |_, _| Some((0.5, ()))).is_none());
+    }
+
+    /// A node with two children hit opens the nearer first, from either side, so the farther
+    /// is culled once the nearer's primitive is hit: two boxes far apart (two leaves of the
+    /// root), one primitive tested.
+    #[test]
+    fn of_two_children_the_nearer_is_opened_first() {
+        let boxes = [0.0f32, 100.0]
+            .map(|x| Aabb::new(Vec3A::new(x, 0.0, 0.0), Vec3A::new(x + 1.0, 1.0, 1.0)));
+        let cw = build_cwbvh(
+            &boxes,
+            BvhBuildParams::medium_build(),
+            &mut Duration::default(),
+        );
+        let ordered: Vec<Aabb> = cw
+            .primitive_indices
+            .iter()
+            .map(|&i| boxes[i as usize])
+            .collect();
+        let tree = Bvh8::from_cwbvh(&cw, &ordered).unwrap();
+        for (x, dir, near) in [(-10.0, Vec3A::X, 0), (110.0, -Vec3A::X, 1)] {
+            let ray = BoxRay::new(Vec3A::new(x, 0.5, 0.5), dir, f32::INFINITY);
+            let mut tested = Vec::new();
+            let hit = tree.closest(&ray, |id, t_max| {
+                let b = ordered[id as usize];
+                tested.push(cw.primitive_indices[id as usize]);
+                let t = if dir.x > 0.0 {
+                    b.min.x - x
+                } else {
+                    x - b.max.x
+                };
+                (t <= t_max).then_some((t, ()))
+            });
+            assert_eq!(hit.map(|h| cw.primitive_indices[h.0 as usize]), Some(near));
+            assert_eq!(tested, [near], "from x = {x}");
+        }
     }
 
     /// Of primitives hit at exactly the same distance the lowest index wins, whatever order
