@@ -50,10 +50,10 @@ pub fn cell(key: u64) -> u32 {
     (key >> 32) as u32
 }
 
-/// Sorts `keys` (made in place order) by [`cell`]: by light and the top 16 bits of their direction keys (a
-/// 256 x 256 grid over the octahedral map: about one cell a photon in a block of 65536),
-/// stably, so keys of the same light and cell stay in photon order: the order is a function of
-/// the keys alone. A least significant digit radix sort, a byte a pass over the keys' upper 32
+/// Sorts `keys` (made in photon order) by [`cell`]: by light and the top 16 bits of their
+/// direction keys (a 256 x 256 grid over the octahedral map: about one cell a photon in a
+/// block of 65536), stably, so keys of the same light and cell stay in photon order: the order
+/// is a function of the keys alone. A least significant digit radix sort, a byte a pass over the keys' upper 32
 /// bits, skipping the bytes all keys share (with one light, its two bytes): two passes and a
 /// count. The standard sort of the whole keys was about 300 instructions a photon on
 /// `sphere`. `spare` is scratch.

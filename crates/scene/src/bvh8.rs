@@ -406,16 +406,10 @@ mod tests {
     use obvhs::cwbvh::builder::build_cwbvh;
     use std::time::Duration;
 
-    /// A row of unit boxes along x, built into a tree: (tree, primitive order).
-    fn row(n: usize) -> (Bvh8, Vec<u32>, Vec<Aabb>) {
-        let boxes: Vec<Aabb> = (0..n)
-            .map(|i| {
-                let lo = Vec3A::new(i as f32 * 2.0, 0.0, 0.0);
-                Aabb::new(lo, lo + Vec3A::ONE)
-            })
-            .collect();
+    /// `boxes` built into a tree: (tree, the input index of each of its primitives).
+    fn built(boxes: &[Aabb]) -> (Bvh8, Vec<u32>) {
         let cw = build_cwbvh(
-            &boxes,
+            boxes,
             BvhBuildParams::medium_build(),
             &mut Duration::default(),
         );
@@ -424,8 +418,22 @@ mod tests {
             .iter()
             .map(|&i| boxes[i as usize])
             .collect();
-        let tree = Bvh8::from_cwbvh(&cw, &ordered).unwrap();
-        (tree, cw.primitive_indices, boxes)
+        (
+            Bvh8::from_cwbvh(&cw, &ordered).unwrap(),
+            cw.primitive_indices,
+        )
+    }
+
+    /// A row of unit boxes along x, built into a tree: (tree, primitive order, boxes).
+    fn row(n: usize) -> (Bvh8, Vec<u32>, Vec<Aabb>) {
+        let boxes: Vec<Aabb> = (0..n)
+            .map(|i| {
+                let lo = Vec3A::new(i as f32 * 2.0, 0.0, 0.0);
+                Aabb::new(lo, lo + Vec3A::ONE)
+            })
+            .collect();
+        let (tree, order) = built(&boxes);
+        (tree, order, boxes)
     }
 
     /// Every primitive is reached, and the closest one is the one whose box a ray along the
@@ -459,23 +467,13 @@ mod tests {
     fn of_two_children_the_nearer_is_opened_first() {
         let boxes = [0.0f32, 100.0]
             .map(|x| Aabb::new(Vec3A::new(x, 0.0, 0.0), Vec3A::new(x + 1.0, 1.0, 1.0)));
-        let cw = build_cwbvh(
-            &boxes,
-            BvhBuildParams::medium_build(),
-            &mut Duration::default(),
-        );
-        let ordered: Vec<Aabb> = cw
-            .primitive_indices
-            .iter()
-            .map(|&i| boxes[i as usize])
-            .collect();
-        let tree = Bvh8::from_cwbvh(&cw, &ordered).unwrap();
+        let (tree, order) = built(&boxes);
         for (x, dir, near) in [(-10.0, Vec3A::X, 0), (110.0, -Vec3A::X, 1)] {
             let ray = BoxRay::new(Vec3A::new(x, 0.5, 0.5), dir, f32::INFINITY);
             let mut tested = Vec::new();
             let hit = tree.closest(&ray, |id, t_max| {
-                let b = ordered[id as usize];
-                tested.push(cw.primitive_indices[id as usize]);
+                let b = boxes[order[id as usize] as usize];
+                tested.push(order[id as usize]);
                 let t = if dir.x > 0.0 {
                     b.min.x - x
                 } else {
@@ -483,7 +481,7 @@ mod tests {
                 };
                 (t <= t_max).then_some((t, ()))
             });
-            assert_eq!(hit.map(|h| cw.primitive_indices[h.0 as usize]), Some(near));
+            assert_eq!(hit.map(|h| order[h.0 as usize]), Some(near));
             assert_eq!(tested, [near], "from x = {x}");
         }
     }
@@ -494,12 +492,7 @@ mod tests {
     #[test]
     fn ties_go_to_the_lowest_index() {
         let boxes = vec![Aabb::new(Vec3A::ZERO, Vec3A::ONE); 100];
-        let cw = build_cwbvh(
-            &boxes,
-            BvhBuildParams::medium_build(),
-            &mut Duration::default(),
-        );
-        let tree = Bvh8::from_cwbvh(&cw, &boxes).unwrap();
+        let (tree, _) = built(&boxes);
         for dir in [Vec3A::X, -Vec3A::X, Vec3A::Y, -Vec3A::Z] {
             let ray = BoxRay::new(Vec3A::splat(0.5) - 2.0 * dir, dir, f32::INFINITY);
             let mut tested = 0;
