@@ -90,10 +90,12 @@ fn bounding_cone(cones: &[Cone]) -> Option<(Vec3, f64)> {
 /// coherent order ([`crate::run::COHERENT_TRIANGLES`]). In photon order the cells are read at
 /// random: on `ring` a cube of six 128 x 128 grids (its cone is 85.8 degrees wide) ran 5.4%
 /// fewer instructions a photon but took 1.09x to 1.21x the CPU time (paired runs), with 6 more
-/// L1 data misses a photon. The buffer's set-up is paid back (in instructions, against the
-/// BVH) after about 210k photons on `sphere` (+201M of set-up, 964 fewer a photon) and 300k on
-/// `cognac` (+472M, 1571): it grows with the cells the triangles cover more than with their
-/// number.
+/// L1 data misses a photon; with each photon's cell and first triangles prefetched up to three
+/// photons ahead, 3306 against 3366 instructions and 0.985x to 1.008x the time: not resolved
+/// (README, "Ray casting and photon tracing"). The buffer's set-up is paid back (in
+/// instructions, against the BVH) after about 210k photons on `sphere` (+201M of set-up, 964
+/// fewer a photon) and 300k on `cognac` (+472M, 1571): it grows with the cells the triangles
+/// cover more than with their number.
 const BUFFER_MIN_PHOTONS: u64 = 250_000;
 
 /// See [`BUFFER_MIN_PHOTONS`]: a bound for scenes far larger than the canonical ones.
