@@ -1,7 +1,8 @@
 //! The order photons of a batch are traced in: by light, then by direction along a Morton
-//! curve over the octahedral map of the sphere (to a 256 x 256 grid of cells; in photon order
-//! within a cell), so that photons traced one after another (and the tasks of a thread) follow
-//! neighbouring rays through the same BVH nodes and triangles.
+//! curve over the octahedral map of the sphere (to a 65536 x 65536 grid; in photon order
+//! within a cell of it), so that photons traced one after another (and the tasks of a thread)
+//! follow neighbouring rays through the same BVH nodes and triangles, and the same cells of a
+//! light buffer.
 //!
 //! The low-discrepancy emission spreads consecutive photon numbers as far apart as it can,
 //! which is the worst order for the caches: on `sphere`, tracing a batch of 65536 photons in
@@ -45,33 +46,41 @@ pub fn direction_key(d: Vec3) -> u32 {
     spread(q(u)) | (spread(q(v)) << 1)
 }
 
-/// What [`sort`] orders keys by: the light and the top 16 bits of the direction key.
-pub fn cell(key: u64) -> u32 {
-    (key >> 32) as u32
+/// What [`sort`] orders keys by: the light and the direction key (all but the place).
+pub fn cell(key: u64) -> u64 {
+    key >> CELL_SHIFT
 }
 
-/// Sorts `keys` (made in photon order) by [`cell`]: by light and the top 16 bits of their
-/// direction keys (a 256 x 256 grid over the octahedral map: about one cell a photon in a
-/// block of 65536), stably, so keys of the same light and cell stay in photon order: the order
-/// is a function of the keys alone. A least significant digit radix sort, a byte a pass over the keys' upper 32
-/// bits, skipping the bytes all keys share (with one light, its two bytes): two passes and a
-/// count. The standard sort of the whole keys was about 300 instructions a photon on
-/// `sphere`. `spare` is scratch.
+/// The lowest bit of a key that [`cell`] keeps.
+const CELL_SHIFT: u32 = 16;
+/// The bytes of a key [`sort`] orders by.
+const DIGITS: usize = (64 - CELL_SHIFT as usize) / 8;
+
+/// Sorts `keys` (made in photon order) by [`cell`]: by light and direction key, stably, so
+/// keys of the same light and direction cell stay in photon order: the order is a function of
+/// the keys alone. A least significant digit radix sort, a byte a pass over the keys' upper 48
+/// bits, skipping the bytes all keys share (with one light, its two bytes): four passes and a
+/// count. Sorting by the top 16 bits of the direction only (a 256 x 256 grid, two passes: on
+/// `sphere` about 100 photons a cell in the cone of a block, in photon order, so scattered over
+/// a cell) ran 30 instructions a photon fewer but took 1.05x the time on `sphere` (interleaved
+/// pairs): the finer order reads fewer cache lines a photon (1.3 fewer L1 misses) and
+/// mispredicts fewer branches (1.7 fewer). The standard sort of the whole keys was
+/// about 300 instructions a photon on `sphere`. `spare` is scratch.
 pub fn sort(keys: &mut Vec<u64>, spare: &mut Vec<u64>) {
     let n = keys.len();
     if n < 2 {
         return;
     }
-    let mut counts = [[0u32; 256]; 4];
+    let mut counts = [[0u32; 256]; DIGITS];
     for &k in keys.iter() {
         for (d, c) in counts.iter_mut().enumerate() {
-            c[(k >> (32 + 8 * d)) as usize & 255] += 1;
+            c[(k >> (CELL_SHIFT as usize + 8 * d)) as usize & 255] += 1;
         }
     }
     spare.clear();
     spare.resize(n, 0);
     for (d, c) in counts.iter().enumerate() {
-        let shift = 32 + 8 * d;
+        let shift = CELL_SHIFT as usize + 8 * d;
         if c[(keys[0] >> shift) as usize & 255] as usize == n {
             continue;
         }
@@ -107,7 +116,7 @@ mod tests {
         Vec3::new(x, y, z).normalize()
     }
 
-    /// The radix sort is the stable sort by the upper 32 bits, for one light (its bytes
+    /// The radix sort is the stable sort by the upper 48 bits, for one light (its bytes
     /// shared, skipped) and for several, with many keys in the same cell.
     #[test]
     fn sort_is_the_stable_sort_by_light_and_cell() {
@@ -115,16 +124,16 @@ mod tests {
         for (lights, n) in [(1, 0), (1, 1), (1, 5000), (3, 5000), (300, 20000)] {
             let keys: Vec<u64> = (0..n)
                 .map(|i| {
-                    let d = unit(
-                        rng.next_f32() - 0.5,
-                        rng.next_f32() - 0.5,
-                        // Some directions repeat: equal cells.
-                        if i % 7 == 0 {
-                            0.25
-                        } else {
-                            rng.next_f32() - 0.5
-                        },
-                    );
+                    // Some directions repeat: equal cells, whose keys must keep their order.
+                    let d = if i % 7 == 0 {
+                        unit(0.1, -0.2, 0.25)
+                    } else {
+                        unit(
+                            rng.next_f32() - 0.5,
+                            rng.next_f32() - 0.5,
+                            rng.next_f32() - 0.5,
+                        )
+                    };
                     let light = (rng.next_f32() * lights as f32) as usize;
                     key(light, d, i)
                 })

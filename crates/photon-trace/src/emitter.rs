@@ -88,14 +88,14 @@ fn bounding_cone(cones: &[Cone]) -> Option<(Vec3, f64)> {
 /// A light's first hits go through a light buffer only when it emits at least this many
 /// photons, and [`BUFFER_PHOTONS_PER_TRIANGLE`] a triangle of the scene, in a scene traced in
 /// coherent order ([`crate::run::COHERENT_TRIANGLES`]). In photon order the cells are read at
-/// random: on `ring` a cube of six 128 x 128 grids (its cone is 85.8 degrees wide) ran 5.4%
-/// fewer instructions a photon but took 1.09x to 1.21x the CPU time (paired runs), with 6 more
-/// L1 data misses a photon; with each photon's cell and first triangles prefetched up to three
-/// photons ahead, 3306 against 3366 instructions and 0.985x to 1.008x the time: not resolved
-/// (README, "Ray casting and photon tracing"). The buffer's set-up is paid back (in
-/// instructions, against the BVH) after about 210k photons on `sphere` (+201M of set-up, 964
-/// fewer a photon) and 300k on `cognac` (+472M, 1571): it grows with the cells the triangles
-/// cover more than with their number.
+/// random: on `ring` (its cone 85.8 degrees wide: five faces of a cube) the buffer ran 7.6%
+/// fewer instructions a photon but took 1.07x to 1.21x the CPU time (paired runs), with 6
+/// more L1 data misses a photon; with each photon's cell and first triangles prefetched up to
+/// three photons ahead, 0.985x to 1.008x. In coherent order, 0.90x the time of photon order
+/// without a buffer (3397 instructions a photon against 3366, 11.0 mispredicted branches
+/// against 19.3). The buffer's set-up is paid back (in instructions, against the BVH) after
+/// about 210k photons on `sphere` (+201M of set-up, 964 fewer a photon) and 300k on `cognac`
+/// (+472M, 1571): it grows with the cells the triangles cover more than with their number.
 const BUFFER_MIN_PHOTONS: u64 = 250_000;
 
 /// See [`BUFFER_MIN_PHOTONS`]: a bound for scenes far larger than the canonical ones.

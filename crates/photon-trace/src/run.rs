@@ -78,9 +78,11 @@ fn trace_emitted(scene: &Scene, emitter: &Emitter, e: &EmittedPhoton, rng: &mut 
     }
 }
 
-/// Triangles from which a scene's photons are traced in [`coherent`] order: about 1 MiB of
-/// triangle records (64 bytes each) and as much again of BVH nodes.
-pub const COHERENT_TRIANGLES: usize = 1 << 14;
+/// Triangles from which a scene's photons are traced in [`coherent`] order: 64 KiB of
+/// triangle records (64 bytes each), twice the core's L1 data cache. Below it the scene stays
+/// in L1 whatever the order, and the blocks' buffers only cost: `mirror` in coherent order ran
+/// 1720 instructions a photon against 1581, 11 more L1 misses, and took 1.02x the time.
+pub const COHERENT_TRIANGLES: usize = 1 << 10;
 
 /// [`trace_range`] in parallel tasks, concatenated in photon order.
 fn in_photon_order(
@@ -153,13 +155,14 @@ type Emitted = Option<(EmittedPhoton, PhotonRng)>;
 /// (by light and direction, which keeps consecutive rays in the same part of the BVH), the
 /// fates put back in photon order. The buffers are kept from one block to the next.
 ///
-/// Coherence pays where the triangles do not fit the core's cache: 2 threads, 1e6 photons,
-/// against photon order (`scripts/bench-baseline`): `sphere` (65026 triangles) 1.32x,
-/// `cognac` (131k) 1.33x, but `ring` (3074) 0.93x. With the radix sort, ring in coherent order
-/// still runs 3708 instructions a photon against 3475 in photon order (cachegrind, one
-/// thread: the blocks' buffers, not the sort), for the same L1 misses and 3.5 fewer
-/// mispredicted branches a photon. Scenes of fewer than [`COHERENT_TRIANGLES`] triangles are
-/// traced in photon order.
+/// Coherence pays where the triangles do not fit the core's L1 cache: 2 threads, 1e6 photons,
+/// against photon order (`scripts/bench-baseline`, with the first coherent order, by a
+/// 256 x 256 grid of directions): `sphere` (65026 triangles) 1.32x, `cognac` (131k) 1.33x,
+/// but `ring` (3074) 0.93x. Ordered by the whole direction key, ring takes 0.964x the time of
+/// photon order (interleaved pairs, one thread), for 3664 instructions a photon against 3366
+/// (the blocks' buffers) and 14.9 mispredicted branches against 19.3; and its first hits can
+/// then go through a light buffer, whose cells it reads in order (0.90x). Scenes of fewer than
+/// [`COHERENT_TRIANGLES`] triangles are traced in photon order.
 #[derive(Default)]
 pub struct Blocks {
     /// What each photon's light emits, and its random stream after emission.

@@ -8,7 +8,8 @@ use scene::{Light, LightKind, Scene};
 use test_kit::scenes::{glass_sphere_on_floor, point_light};
 
 /// A glass sphere of 18k triangles (enough for coherent order) over a floor, lit from above
-/// (a narrow cone) or from beside it (close by: a wide one, left to the BVH).
+/// (a narrow cone: one grid) or from beside it (close by: a wide one, a cube's faces; uniform
+/// aiming is the whole sphere, all six).
 fn scene_lit_from(light: Light) -> Scene {
     glass_sphere_on_floor(96, 96, light)
 }
@@ -24,22 +25,18 @@ fn first_hits_through_the_buffer_give_the_same_photons() {
         ..point_light(Vec3::new(0.2, 5.0, 0.1), 10.0)
     };
     let lights = [
-        (point_light(Vec3::new(0.1, 6.0, -0.2), 10.0), true),
-        (spot, true),
-        (point_light(Vec3::new(0.85, 1.0, 0.0), 10.0), false),
+        point_light(Vec3::new(0.1, 6.0, -0.2), 10.0),
+        spot,
+        point_light(Vec3::new(0.85, 1.0, 0.0), 10.0),
     ];
-    for (light, narrow) in lights {
+    for light in lights {
         let s = scene_lit_from(light);
         assert!(s.triangle_count() >= photon_trace::run::COHERENT_TRIANGLES);
         for aiming in [Aiming::Projected, Aiming::Cones, Aiming::Uniform] {
             // Enough photons for the emitter to build the buffer.
             let emitter = Emitter::new(&s, 1_000_000, aiming, Sequence::R2);
             let buffer = emitter.light_buffer(0);
-            assert_eq!(
-                buffer.is_some(),
-                narrow && aiming != Aiming::Uniform,
-                "{aiming:?}"
-            );
+            assert!(buffer.is_some(), "{aiming:?}");
             let emission = emitter.seeded(3);
             let mut stored = 0;
             for k in 0..20_000 {

@@ -1,7 +1,8 @@
 //! The light buffer of Haines and Greenberg ("The light buffer: a shadow-testing accelerator",
 //! IEEE CG&A 6(9), 1986): grids of direction cells around a point light, each cell listing the
-//! triangles that a ray from the light through it can meet, nearest first; here one grid,
-//! facing the cone the light emits its photons into.
+//! triangles that a ray from the light through it can meet, nearest first; here one grid
+//! facing the cone the light emits its photons into, or, for a cone too wide for one grid, the
+//! faces of a cube around the light that the cone reaches.
 //!
 //! Every photon's first ray leaves its light, so its closest hit is the closest of its cell's
 //! list: tested in order of the triangles' distance from the light, it stops at the first
@@ -25,13 +26,22 @@ use crate::watertight::intersect_soa;
 /// of about 1e-7 in the projection and the cell lookup.
 const WIDEN: f64 = 1e-4;
 
-/// The widest cone a buffer is built for (half-angle 60 degrees: tangents up to 1.73).
+/// The widest cone one grid is built for (half-angle 60 degrees: tangents up to 1.73); a wider
+/// one gets the faces of a cube.
 pub const MIN_COS: f64 = 0.5;
 
 /// Cells along each edge of the grid facing a cone. On `sphere` (65k triangles), against the
 /// BVH: 128 gave 6.9 triangle tests a first ray, 256 gave 4.4 and 512 3.2, but 512 quadruples
 /// the set-up.
 pub const RESOLUTION: u32 = 256;
+
+/// Cells along each edge of a cube face (tangents in [-1, 1]). On `ring` (five faces), 256 ran
+/// 3293 instructions a photon against 3397 but took 1.08x the time: twice the set-up (446M
+/// instructions against 251M) and lists four times as many.
+pub const CUBE_RESOLUTION: u32 = 128;
+
+/// No face: the slot of a cube face the cone does not reach.
+const NO_FACE: u32 = u32::MAX;
 
 /// The most entries a buffer holds (128 MiB); a scene that would need more (huge triangles
 /// covering most cells, or tens of millions in the cone) keeps the BVH for its first rays.
@@ -55,10 +65,13 @@ pub struct LightBuffer {
     origin: Vec3,
     /// The grid's plane: tangent directions u, v and the cone's axis w.
     frame: [Vec3; 3],
-    /// The grid spans tangents u / w and v / w in [-extent, extent].
+    /// The grid spans tangents u / w and v / w in [-extent, extent] (1 on a cube's faces).
     extent: f32,
     resolution: u32,
-    /// Where each cell's entries start (R^2 + 1 offsets).
+    /// A cube's faces (by major axis of (u, v, w) and its sign, 2 axis + negative): the first
+    /// cell of each face built, [`NO_FACE`] for the others. None for a single grid facing w.
+    cube: Option<[u32; 6]>,
+    /// Where each cell's entries start (cells + 1 offsets).
     start: Vec<u32>,
     entries: Vec<Entry>,
 }
@@ -106,8 +119,10 @@ impl Polygon {
 impl LightBuffer {
     /// The buffer of the light at `origin` (world) for the directions of the cone around
     /// `axis` of half-angle cosine `cos_half_angle`, over `triangles` (BVH order, BVH units:
-    /// world times `scale`): a grid of [`RESOLUTION`] cells a side facing the cone. None for a
-    /// cone wider than [`MIN_COS`] allows (or a NaN cosine), or past [`MAX_ENTRIES`].
+    /// world times `scale`): a grid of [`RESOLUTION`] cells a side facing the cone, or, for a
+    /// cone wider than [`MIN_COS`] allows, the faces of a cube around `axis` that the cone
+    /// reaches, of [`CUBE_RESOLUTION`] cells a side. None for a zero axis, a cosine outside
+    /// [-1, 1] (or NaN), or past [`MAX_ENTRIES`].
     pub(crate) fn build(
         origin: Vec3,
         axis: Vec3,
@@ -116,20 +131,48 @@ impl LightBuffer {
         scale: f32,
     ) -> Option<LightBuffer> {
         let axis = axis.as_dvec3().normalize_or_zero();
-        if !(MIN_COS..=1.0).contains(&cos_half_angle) || axis == DVec3::ZERO {
+        if !(-1.0..=1.0).contains(&cos_half_angle) || axis == DVec3::ZERO {
             return None;
         }
-        let r = RESOLUTION;
         let light = (origin * scale).as_dvec3();
-        // A little wider than the cone, so its edge directions fall inside the grid.
-        let sin = (1.0 - cos_half_angle * cos_half_angle).max(0.0).sqrt();
-        let extent = ((sin / cos_half_angle) * 1.01 + 1e-3) as f32;
         let (u, v) = axis.any_orthonormal_pair();
         let frame = [u, v, axis];
-        let grid = Grid {
-            frame,
-            extent: extent as f64,
-            r,
+        let (extent, r, grids, cube) = if cos_half_angle >= MIN_COS {
+            // A little wider than the cone, so its edge directions fall inside the grid.
+            let sin = (1.0 - cos_half_angle * cos_half_angle).max(0.0).sqrt();
+            let extent = ((sin / cos_half_angle) * 1.01 + 1e-3) as f32;
+            let grid = Grid {
+                frame,
+                extent: extent as f64,
+                r: RESOLUTION,
+            };
+            (extent, RESOLUTION, vec![grid], None)
+        } else {
+            let r = CUBE_RESOLUTION;
+            // A face is built when the cone reaches it (with a degree to spare): the face
+            // facing w from 0 degrees off the axis, the four around it from 45 (the middle of
+            // the edge they share with it), the opposite one from 125.3 (its corners, at
+            // 180 - atan(sqrt 2)). The directions of a face not built go to the BVH.
+            let half = cos_half_angle.acos();
+            let mut slots = [NO_FACE; 6];
+            let mut grids = Vec::new();
+            for (face, slot) in slots.iter_mut().enumerate() {
+                let nearest = match face {
+                    4 => 0.0,
+                    5 => std::f64::consts::PI - 2f64.sqrt().atan(),
+                    _ => std::f64::consts::FRAC_PI_4,
+                };
+                if nearest > half + 1f64.to_radians() {
+                    continue;
+                }
+                *slot = grids.len() as u32 * r * r;
+                grids.push(Grid {
+                    frame: face_frame(frame, face),
+                    extent: 1.0,
+                    r,
+                });
+            }
+            (1.0, r, grids, Some(slots))
         };
         // Nearest first (non-negative floats order as their bits), then by index: a cell's
         // list is the triangles covering it in this order.
@@ -161,7 +204,10 @@ impl LightBuffer {
                     let t = &triangles[i as usize];
                     let p = [0, 1, 2].map(|k| t.tri.vertex(k).as_dvec3() - light);
                     let before = out.len();
-                    grid.covered_cells(p, |cell| out.push((cell, rank)));
+                    for (g, grid) in grids.iter().enumerate() {
+                        let first = g as u32 * r * r;
+                        grid.covered_cells(p, |cell| out.push((first + cell, rank)));
+                    }
                     total.fetch_add(out.len() - before, Ordering::Relaxed);
                 }
                 out
@@ -172,7 +218,7 @@ impl LightBuffer {
         }
         let covered = || chunks.iter().flatten();
         // A counting sort by cell keeps each cell's entries in the order above.
-        let count = (r as usize) * (r as usize);
+        let count = grids.len() * (r as usize) * (r as usize);
         let mut start = vec![0u32; count + 1];
         for &(c, _) in covered() {
             start[c as usize + 1] += 1;
@@ -201,6 +247,7 @@ impl LightBuffer {
             frame: frame.map(|a| a.as_vec3()),
             extent,
             resolution: r,
+            cube,
             start,
             entries,
         })
@@ -216,11 +263,30 @@ impl LightBuffer {
         self.entries.len()
     }
 
-    /// The cell of direction `d`, None outside the grid.
+    /// The cell of direction `d`, None outside the grid (or the faces built).
     #[inline]
     fn cell_of(&self, d: Vec3) -> Option<usize> {
         let f = &self.frame;
-        let (w, a, b) = (d.dot(f[2]), d.dot(f[0]), d.dot(f[1]));
+        let (mut w, mut a, mut b) = (d.dot(f[2]), d.dot(f[0]), d.dot(f[1]));
+        let mut first = 0;
+        if let Some(slots) = &self.cube {
+            // The face of the largest coordinate (w on ties, then u), its tangents the other
+            // two over its magnitude: the same numbers, up to sign, as `face_frame`'s.
+            let (x, y, z) = (a.abs(), b.abs(), w.abs());
+            let (face, p, q, m) = if z >= x && z >= y {
+                (4 + (w < 0.0) as usize, a, b, w)
+            } else if x >= y {
+                ((a < 0.0) as usize, b, w, a)
+            } else {
+                (2 + (b < 0.0) as usize, a, w, b)
+            };
+            let slot = slots[face];
+            if slot == NO_FACE {
+                return None;
+            }
+            first = slot as usize;
+            (w, a, b) = (m.abs(), p, q);
+        }
         let (a, b) = (a / w, b / w);
         // Written so that NaN is outside.
         if !(w > 0.0 && a.abs() <= self.extent && b.abs() <= self.extent) {
@@ -236,7 +302,7 @@ impl LightBuffer {
                 .clamp(0.0, top)
                 .to_int_unchecked::<u32>()
         } as usize;
-        Some(q(b) * r + q(a))
+        Some(first + q(b) * r + q(a))
     }
 
     /// Closest hit of `ray` (leaving [`LightBuffer::origin`]) as [`bvh::closest_uv`] gives it;
@@ -268,6 +334,18 @@ impl LightBuffer {
             }
         }
         Some((best.1 < t_max).then_some((best.0, best.1 / scale, best.2)))
+    }
+}
+
+/// The frame of cube face `face` (see `LightBuffer::cube`) from the frame (u, v, w): tangent
+/// directions and the face's normal, signed copies of u, v and w, so that a direction's
+/// coordinates on them are its coordinates on (u, v, w) up to sign.
+fn face_frame([u, v, w]: [DVec3; 3], face: usize) -> [DVec3; 3] {
+    let sign = if face % 2 == 1 { -1.0 } else { 1.0 };
+    match face / 2 {
+        0 => [v, w, u * sign],
+        1 => [u, w, v * sign],
+        _ => [u, v, w * sign],
     }
 }
 

@@ -264,8 +264,9 @@ impl Scene {
     }
 
     /// The light buffer of a light at `position` for the directions of the cone around `axis`
-    /// of half-angle cosine `cos_half_angle` (see [`LightBuffer`]). None for a cone wider than
-    /// [`crate::light_buffer::MIN_COS`] allows (or a NaN cosine), or one too large to hold.
+    /// of half-angle cosine `cos_half_angle` (see [`LightBuffer`]): one grid facing the cone,
+    /// or a cube's faces for a cone wider than [`crate::light_buffer::MIN_COS`]. None for a
+    /// zero axis, a cosine outside [-1, 1] (or NaN), or a buffer too large to hold.
     pub fn light_buffer(
         &self,
         position: Vec3,

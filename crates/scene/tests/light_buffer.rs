@@ -120,25 +120,90 @@ fn other_origins_and_bounded_rays_go_as_through_the_bvh() {
     }
 }
 
-/// Cones wider than a grid can face, a zero axis or a NaN cosine: no buffer.
+/// A zero axis, a NaN cosine or one outside [-1, 1]: no buffer. A cone wider than one grid can
+/// face gets the cube's faces it reaches: not the opposite one.
 #[test]
-fn wide_or_degenerate_cones_get_no_buffer() {
+fn degenerate_cones_get_no_buffer_and_wide_ones_a_cube() {
     let s = sphere_scene();
     for (axis, cos) in [
-        (Vec3::NEG_Y, 0.4),
         (Vec3::ZERO, 0.9),
         (Vec3::NEG_Y, f64::NAN),
-        (Vec3::NEG_Y, -1.0),
+        (Vec3::NEG_Y, 1.5),
+        (Vec3::NEG_Y, -1.5),
     ] {
         assert!(s.light_buffer(LIGHT, axis, cos).is_none(), "{axis} {cos}");
     }
-    // A grid covers its cone, not the opposite direction.
     let b = s.light_buffer(LIGHT, Vec3::NEG_Y, 0.6).expect("a buffer");
     assert!(
         s.intersect_through(&b, &Ray::new(LIGHT, Vec3::NEG_Y))
             .is_some()
     );
     assert!(s.intersect_through(&b, &Ray::new(LIGHT, Vec3::Y)).is_none());
+    // 66 degrees: the face around the axis and the four beside it.
+    let cube = s.light_buffer(LIGHT, Vec3::NEG_Y, 0.4).expect("a cube");
+    for d in [Vec3::NEG_Y, Vec3::X, Vec3::NEG_Z, Vec3::new(1.0, 0.2, 0.0)] {
+        let ray = Ray::new(LIGHT, d.normalize());
+        assert!(s.intersect_through(&cube, &ray).is_some(), "{d}");
+    }
+    assert!(
+        s.intersect_through(&cube, &Ray::new(LIGHT, Vec3::Y))
+            .is_none()
+    );
+    // The whole sphere: all six faces.
+    let all = s.light_buffer(LIGHT, Vec3::NEG_Y, -1.0).expect("a cube");
+    assert!(
+        s.intersect_through(&all, &Ray::new(LIGHT, Vec3::Y))
+            .is_some()
+    );
+}
+
+/// A light beside the glass sphere (0.1 from its surface) sees it in most of a hemisphere:
+/// a cube of all six faces, whose first hits are the BVH's for random directions over the
+/// whole sphere, for directions on and within rounding of the faces' edges and corners (the
+/// cone's axis is z, so the cube's frame is x, y, z), and through every vertex and edge
+/// midpoint.
+#[test]
+fn a_cube_finds_the_bvh_hits_in_every_direction() {
+    let light = Vec3::new(0.0, 1.0, 0.9);
+    let s = glass_sphere_on_floor(32, 64, point_light(light, 1.0));
+    let b = s.light_buffer(light, Vec3::Z, -1.0).expect("a cube");
+    let check = |d: Vec3| {
+        let ray = Ray::new(light, d);
+        assert!(s.intersect_through(&b, &ray).is_some(), "covered: {d}");
+        assert!(
+            same(through(&s, &b, &ray), s.intersect_uncoloured(&ray)),
+            "direction {d}"
+        );
+    };
+    let mut rng = Rng(11);
+    for _ in 0..40_000 {
+        check(rng.dir());
+    }
+    let mut edges = 0;
+    for x in [-1.0f32, 0.0, 1.0] {
+        for y in [-1.0f32, 0.0, 1.0] {
+            for z in [-1.0f32, 0.0, 1.0] {
+                let d = Vec3::new(x, y, z);
+                if d == Vec3::ZERO {
+                    continue;
+                }
+                for nudge in [0.0, 1e-7, -1e-7, 1e-5, -1e-5] {
+                    let n = Vec3::new(nudge, -nudge, 0.5 * nudge);
+                    check((d + n).normalize());
+                    edges += 1;
+                }
+            }
+        }
+    }
+    assert_eq!(edges, 26 * 5);
+    let mut rays = 0;
+    for p in s.triangle_positions() {
+        for q in [p[0], p[1], p[2], 0.5 * (p[0] + p[1]), 0.5 * (p[1] + p[2])] {
+            check((q - light).normalize());
+            rays += 1;
+        }
+    }
+    assert!(rays > 10_000);
 }
 
 /// Non-finite directions have a cell or none, never a panic, and miss as the BVH does.
