@@ -406,48 +406,48 @@ impl Grid {
         let index = |x: f64| ((x + self.extent) / step).floor().clamp(0.0, rf - 1.0) as u32;
         let (c0, c1) = (index(lo.x - WIDEN), index(hi.x + WIDEN));
         let (r0, r1) = (index(lo.y - WIDEN), index(hi.y + WIDEN));
-        // Twice the signed area: the orientation of the projected polygon's edges.
-        let area: f64 = (0..flat.len())
-            .map(|i| flat[i].perp_dot(flat[(i + 1) % flat.len()]))
-            .sum();
-        let extent = (hi - lo).max_element();
-        // Within one row (or column) of cells, the polygon crosses every cell its box spans.
-        let separable = !whole && r0 != r1 && c0 != c1 && area.abs() > 1e-12 * extent * extent;
         for row in r0..=r1 {
-            for col in c0..=c1 {
-                let corner = |c: u32, r: u32| {
-                    DVec2::new(c as f64, r as f64) * step - DVec2::splat(self.extent)
-                };
-                let cell_lo = corner(col, row) - WIDEN;
-                let cell_hi = corner(col + 1, row + 1) + WIDEN;
-                if separable && separated(flat, area, cell_lo, cell_hi) {
-                    continue;
+            // The widened cells of a row that the polygon meets are those whose x-range meets
+            // that of the polygon's part inside the row's widened band: a convex piece, and the
+            // cells span the band's whole height. A row the piece misses only by rounding (at
+            // the box's edges) keeps all the box's columns.
+            let (from, to) = if whole {
+                (c0, c1)
+            } else {
+                let y = |r: u32| r as f64 * step - self.extent;
+                match band_span(flat, y(row) - WIDEN, y(row + 1) + WIDEN) {
+                    Some((x0, x1)) => (index(x0 - WIDEN).max(c0), index(x1 + WIDEN).min(c1)),
+                    None => (c0, c1),
                 }
+            };
+            for col in from..=to {
                 add(row * self.r + col);
             }
         }
     }
 }
 
-/// Whether an edge of the convex polygon `flat` (orientation: the sign of `area`) has the
-/// whole rectangle [lo, hi] strictly outside it.
-fn separated(flat: &[DVec2], area: f64, lo: DVec2, hi: DVec2) -> bool {
-    (0..flat.len()).any(|i| {
-        let (a, b) = (flat[i], flat[(i + 1) % flat.len()]);
-        let e = b - a;
-        // Outward normal: to the right of the edge for a counter-clockwise polygon.
-        let n = if area > 0.0 {
-            DVec2::new(e.y, -e.x)
-        } else {
-            DVec2::new(-e.y, e.x)
-        };
-        // The rectangle's corner deepest inside the edge.
-        let c = DVec2::new(
-            if n.x > 0.0 { lo.x } else { hi.x },
-            if n.y > 0.0 { lo.y } else { hi.y },
-        );
-        n.dot(c - a) > 0.0
-    })
+/// The x-range of the part of the convex polygon `flat` with y in [y0, y1] (its vertices there
+/// and its edges' crossings of the two lines), None when it has none.
+fn band_span(flat: &[DVec2], y0: f64, y1: f64) -> Option<(f64, f64)> {
+    let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
+    let mut take = |x: f64| {
+        lo = lo.min(x);
+        hi = hi.max(x);
+    };
+    for (i, &p) in flat.iter().enumerate() {
+        let q = flat[(i + 1) % flat.len()];
+        if p.y >= y0 && p.y <= y1 {
+            take(p.x);
+        }
+        for y in [y0, y1] {
+            // On either side of the line: q.y - p.y is not zero.
+            if (p.y < y) != (q.y < y) {
+                take(p.x + (q.x - p.x) * ((y - p.y) / (q.y - p.y)));
+            }
+        }
+    }
+    (lo <= hi).then_some((lo, hi))
 }
 
 /// Distance from the origin to the triangle `p` (Ericson, Real-Time Collision Detection,
