@@ -64,8 +64,8 @@ const DIGITS: usize = (64 - CELL_SHIFT as usize) / 8;
 /// `sphere` about 100 photons a cell in the cone of a block, in photon order, so scattered over
 /// a cell) ran 30 instructions a photon fewer but took 1.05x the time on `sphere` (interleaved
 /// pairs): the finer order reads fewer cache lines a photon (1.3 fewer L1 misses) and
-/// mispredicts fewer branches (1.7 fewer). The standard sort of the whole keys was
-/// about 300 instructions a photon on `sphere`. `spare` is scratch.
+/// mispredicts fewer branches (1.7 fewer). The standard sort of the whole keys was about 300
+/// instructions a photon on `sphere`. `spare` is scratch.
 pub fn sort(keys: &mut Vec<u64>, spare: &mut Vec<u64>) {
     let n = keys.len();
     if n < 2 {
