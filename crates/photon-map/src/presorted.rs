@@ -9,6 +9,15 @@
 //! lists are split stably (one read and two branchless writes an entry) so that every list
 //! stays sorted within each child. The photons are moved once, at the end.
 //!
+//! An axis on which every photon of the segment has the same coordinate (a flat receiver's:
+//! the caustic photons of `ring` and `sphere` all lie at y = 0 exactly) gets no list: its
+//! extent is zero at every node, so it is never the axis of largest extent except where all
+//! three extents are zero, which only x can win (ties go to the lower axis); there, and in
+//! leaves (kept in x order), the index order its list would hold is sorted from another list.
+//! On a floor's photons that is a third less sorting and half the list splitting: the whole
+//! tool ran 1320M instructions instead of 1475M at 2e6 photons (one thread), and the balance
+//! took 0.82x the time at 2e7 (paired runs, one thread each).
+//!
 //! Ties are broken by the photon's index in the segment, so the result depends only on the
 //! segment's contents (the same bytes on any thread). The split is a median split as in
 //! [`crate::median::split`]: the left side holds the k lowest keys, the right side the
@@ -128,7 +137,18 @@ pub(crate) fn balance_presorted(ps: &mut [Photon], rule: Rule) {
                 }
             }
         }
-        for axis in 0..3 {
+        // Flat axes (all keys equal) are not listed; with all three flat, x's list is kept
+        // (the index order) to split on.
+        let flat: [bool; 3] = std::array::from_fn(|axis| {
+            (0..4).all(|d| {
+                counts[axis][d][(keys[axis][0] >> (32 + 8 * d)) as usize & 255] as usize == m
+            })
+        });
+        let mut listed = flat.map(|f| !f);
+        if flat.iter().all(|&f| f) {
+            listed[0] = true;
+        }
+        for axis in (0..3).filter(|&a| listed[a]) {
             radix_sort(
                 &mut keys[axis][..m],
                 &mut spare_keys[..m],
@@ -140,6 +160,9 @@ pub(crate) fn balance_presorted(ps: &mut [Photon], rule: Rule) {
         let mut tree = Tree {
             ps: &*ps,
             rule,
+            listed,
+            stand_in: listed.iter().position(|&l| l).unwrap_or(0),
+            flat_at: std::array::from_fn(|axis| ps[0].position[axis]),
             spare,
             side,
             order,
@@ -217,6 +240,12 @@ fn radix_sort(keys: &mut [u64], spare: &mut [u64], counts: &Counts, list: &mut [
 struct Tree<'a> {
     ps: &'a [Photon],
     rule: Rule,
+    /// The axes that have a list (the others are flat).
+    listed: [bool; 3],
+    /// A listed axis, whose list stands in for a flat one's.
+    stand_in: usize,
+    /// Each flat axis's coordinate (that of every photon).
+    flat_at: [f32; 3],
     spare: &'a mut [u16],
     /// Per photon, during a split: 1 left, 2 right, 0 the median.
     side: &'a mut [u8],
@@ -230,26 +259,50 @@ impl Tree<'_> {
     fn node(&mut self, lists: &mut [Vec<u16>; 3], s: usize, e: usize) {
         let m = e - s;
         if m <= self.rule.leaf {
-            // Leaf slots keep AXIS_LEAF.
-            self.order[s..e].copy_from_slice(&lists[0][s..e]);
+            // Leaf slots keep AXIS_LEAF; they are in x order, which for a flat x is the
+            // index order.
+            let order = &mut self.order[s..e];
+            if self.listed[0] {
+                order.copy_from_slice(&lists[0][s..e]);
+            } else {
+                order.copy_from_slice(&lists[self.stand_in][s..e]);
+                order.sort_unstable();
+            }
             return;
         }
         let key = |axis: usize, j: usize| self.ps[lists[axis][j] as usize].position[axis];
         let mut ext = Extent::EMPTY;
         for axis in 0..3 {
-            ext.lo[axis] = key(axis, s);
-            ext.hi[axis] = key(axis, e - 1);
+            if self.listed[axis] {
+                ext.lo[axis] = key(axis, s);
+                ext.hi[axis] = key(axis, e - 1);
+            } else {
+                ext.lo[axis] = self.flat_at[axis];
+                ext.hi[axis] = self.flat_at[axis];
+            }
         }
         let axis = ext.largest_axis();
         let k = (self.rule.rank)(m);
         let mid = s + k;
         self.axes[mid] = axis as u8;
+        // The split axis's list, in the node's order slots for a flat axis (which wins only
+        // where all extents are zero, so only x can): its list would be the index order.
+        let split: &[u16] = if self.listed[axis] {
+            &lists[axis][s..e]
+        } else {
+            debug_assert!(axis == 0 && (0..3).all(|a| ext.hi[a] - ext.lo[a] == 0.0));
+            let order = &mut self.order[s..e];
+            order.copy_from_slice(&lists[self.stand_in][s..e]);
+            order.sort_unstable();
+            &self.order[s..e]
+        };
         if k <= self.rule.leaf && m - k - 1 <= self.rule.leaf {
             // Both halves are leaves: the split axis's list is the order.
-            self.order[s..e].copy_from_slice(&lists[axis][s..e]);
+            if self.listed[axis] {
+                self.order[s..e].copy_from_slice(&lists[axis][s..e]);
+            }
             return;
         }
-        let split = &lists[axis][s..e];
         let median = split[k];
         for &i in &split[..k] {
             self.side[i as usize] = 1;
@@ -260,7 +313,7 @@ impl Tree<'_> {
         self.side[median as usize] = 0;
         self.order[mid] = median;
         for (other, list) in lists.iter_mut().enumerate() {
-            if other != axis {
+            if other != axis && self.listed[other] {
                 self.split_stably(&mut list[s..e], k, median);
             }
         }
@@ -398,6 +451,40 @@ mod tests {
                     let mut got = input.clone();
                     balance_presorted(&mut got, rule);
                     assert!(got == want, "{name}, {n} photons, seed {seed}");
+                }
+            }
+        }
+    }
+
+    /// Axes on which every photon has the same coordinate (a floor's y, a wall's x, a line's
+    /// two, a single point's three) get no list, and the tree is still the sorting's; nodes
+    /// whose photons differ only in the sign of zero (all extents zero, keys not equal) too.
+    #[test]
+    fn flat_axes_give_the_sorted_tree() {
+        let mut sizes: Vec<usize> = (1..70).collect();
+        sizes.extend([129, 1000, PRESORTED_MAX]);
+        for mask in 1..8u32 {
+            for &n in &sizes {
+                for (seed, levels) in [(4, 0.0), (5, 1.0)] {
+                    let mut input = photons(n, seed + n as u64 * 3, levels);
+                    for (i, p) in input.iter_mut().enumerate() {
+                        for a in 0..3 {
+                            if mask >> a & 1 == 1 {
+                                p.position[a] = 0.25;
+                            } else if levels > 0.0 && p.position[a] == 0.0 && i % 2 == 1 {
+                                p.position[a] = -0.0;
+                            }
+                        }
+                    }
+                    for (name, rule) in [("bucketed", Rule::bucketed(32)), ("heap", Rule::HEAP)] {
+                        let want = by_sorting(&input, rule);
+                        let mut got = input.clone();
+                        balance_presorted(&mut got, rule);
+                        assert!(
+                            got == want,
+                            "{name}, flat axes {mask:03b}, {n} photons, seed {seed}"
+                        );
+                    }
                 }
             }
         }
