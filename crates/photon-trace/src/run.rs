@@ -1,5 +1,6 @@
 //! A run: trace a shard's photons in batches in parallel and stream them out in order, in memory
-//! bounded by two batches (one traced while the other is written) whatever the photon count.
+//! bounded by three batches (one traced while the one before is written and the one after
+//! emitted and sorted) whatever the photon count.
 
 use std::io::Write;
 use std::ops::Range;
@@ -141,7 +142,8 @@ pub fn trace_batch(
     let mut at = range.start;
     while at < range.end {
         let end = (at + BATCH).min(range.end);
-        counts += blocks.trace(scene, emitter, seed, shard, at..end, &mut all);
+        let next = end..(end + BATCH).min(range.end);
+        counts += blocks.trace(scene, emitter, seed, shard, at..end, next, &mut all);
         at = end;
     }
     (all, counts)
@@ -163,45 +165,55 @@ type Emitted = Option<(EmittedPhoton, PhotonRng)>;
 /// (the blocks' buffers) and 14.9 mispredicted branches against 19.3; and its first hits can
 /// then go through a light buffer, whose cells it reads in order (0.90x). Scenes of fewer than
 /// [`COHERENT_TRIANGLES`] triangles are traced in photon order.
+///
+/// A block's sort and its fates' return to photon order are serial (0.18 s of 1.39 s on
+/// `ring`, 4e6 photons, two threads), so the blocks are pipelined: the next block is emitted
+/// and sorted while this one is traced, and a thread that finishes one stage's tasks takes
+/// the other's. Wall time on two threads, alternating runs: `ring` 0.92x to 0.98x (medians
+/// of 6 to 10 rounds), `sphere` 0.99x, for one more block's buffers (peak RSS +5.5 MiB on
+/// `ring`). The main thread's writing had already filled part of the idle time.
 #[derive(Default)]
 pub struct Blocks {
-    /// What each photon's light emits, and its random stream after emission.
-    emitted: Vec<Emitted>,
-    /// The emitted photons' [`coherent::key`]s, and the sort's scratch.
-    order: Vec<u64>,
-    spare: Vec<u64>,
+    /// The block to trace next, emitted and sorted.
+    ready: Prepared,
+    /// The one after it, being prepared.
+    next: Prepared,
     traced: Vec<(usize, Fate)>,
     fates: Vec<Fate>,
 }
 
-impl Blocks {
-    /// Buffers for blocks of up to `photons` photons.
-    pub fn with_capacity(photons: usize) -> Blocks {
-        Blocks {
+/// A block emitted and in coherent order.
+#[derive(Default)]
+struct Prepared {
+    /// Its photons (None before the first block).
+    range: Option<Range<u64>>,
+    /// What each photon's light emits, and its random stream after emission.
+    emitted: Vec<Emitted>,
+    /// The emitted photons' [`coherent::key`]s, sorted, and the sort's scratch.
+    order: Vec<u64>,
+    spare: Vec<u64>,
+}
+
+impl Prepared {
+    fn with_capacity(photons: usize) -> Prepared {
+        Prepared {
+            range: None,
             emitted: Vec::with_capacity(photons),
             order: Vec::with_capacity(photons),
             spare: Vec::with_capacity(photons),
-            traced: Vec::with_capacity(photons),
-            fates: Vec::with_capacity(photons),
         }
     }
 
-    /// Traces the shard's photons `range` (at most [`BATCH`]) and appends the caustic photons
-    /// in photon order.
-    pub fn trace(
+    /// Emits the shard's photons `range` and sorts them into coherent order.
+    fn prepare(
         &mut self,
         scene: &Scene,
         emitter: &Emitter,
         seed: u64,
         shard: Shard,
         range: Range<u64>,
-        out: &mut Vec<Caustic>,
-    ) -> Counts {
+    ) {
         let photons = (range.end - range.start) as usize;
-        assert!(photons <= BATCH as usize, "a block of {photons} photons");
-        if scene.triangle_count() < COHERENT_TRIANGLES {
-            return in_photon_order(scene, emitter, seed, shard, range, out);
-        }
         let emission = emitter.seeded(seed);
         (0..photons)
             .into_par_iter()
@@ -223,43 +235,108 @@ impl Blocks {
                 Some(coherent::key(e.light, e.direction, i))
             }));
         coherent::sort(&mut self.order, &mut self.spare);
-        let (emitted, order) = (&self.emitted, &self.order);
-        order
-            .par_iter()
-            .enumerate()
-            .with_min_len(TASK as usize)
-            .map(|(j, &key)| {
-                // The block's photons (4.7 MB) outgrow the core's cache and are read here in
-                // sorted order, i.e. at random: ask for the next one's record in advance (an
-                // L3 miss per photon was 4% of the time on `sphere`).
-                if let Some(&next) = order.get(j + 1) {
-                    let p = (&emitted[coherent::place(next)] as *const Emitted).cast::<u8>();
-                    photon_map::prefetch(p);
-                    photon_map::prefetch(p.wrapping_add(std::mem::size_of::<Emitted>() - 1));
+        self.range = Some(range);
+    }
+}
+
+impl Blocks {
+    /// Buffers for blocks of up to `photons` photons.
+    pub fn with_capacity(photons: usize) -> Blocks {
+        Blocks {
+            ready: Prepared::with_capacity(photons),
+            next: Prepared::with_capacity(photons),
+            traced: Vec::with_capacity(photons),
+            fates: Vec::with_capacity(photons),
+        }
+    }
+
+    /// Traces the shard's photons `range` (at most [`BATCH`]) and appends the caustic photons
+    /// in photon order; meanwhile emits and sorts `next` (empty: none), the block the next
+    /// call will trace.
+    #[allow(clippy::too_many_arguments)]
+    pub fn trace(
+        &mut self,
+        scene: &Scene,
+        emitter: &Emitter,
+        seed: u64,
+        shard: Shard,
+        range: Range<u64>,
+        next: Range<u64>,
+        out: &mut Vec<Caustic>,
+    ) -> Counts {
+        let photons = (range.end - range.start) as usize;
+        assert!(photons <= BATCH as usize, "a block of {photons} photons");
+        assert!(next.end - next.start <= BATCH, "a next block of {:?}", next);
+        if scene.triangle_count() < COHERENT_TRIANGLES {
+            return in_photon_order(scene, emitter, seed, shard, range, out);
+        }
+        if self.ready.range.as_ref() != Some(&range) {
+            self.ready
+                .prepare(scene, emitter, seed, shard, range.clone());
+        }
+        let (ready, upcoming) = (&self.ready, &mut self.next);
+        let (traced, fates) = (&mut self.traced, &mut self.fates);
+        let (counts, ()) = rayon::join(
+            || trace_prepared(scene, emitter, ready, photons, traced, fates, out),
+            || {
+                upcoming.range = None;
+                if next.start < next.end {
+                    upcoming.prepare(scene, emitter, seed, shard, next);
                 }
-                let i = coherent::place(key);
-                let Some((e, rng)) = &emitted[i] else {
-                    unreachable!("only emitted photons are ordered")
-                };
-                let mut rng = rng.clone();
-                (i, trace_emitted(scene, emitter, e, &mut rng))
-            })
-            .collect_into_vec(&mut self.traced);
-        // Photons their light does not emit (no aimed region) count as absorbed.
-        self.fates.clear();
-        self.fates.resize(photons, Fate::Absorbed);
-        for &(i, fate) in &self.traced {
-            self.fates[i] = fate;
-        }
-        let mut counts = Counts {
-            emitted: photons as u64,
-            ..Counts::default()
-        };
-        for &fate in &self.fates {
-            tally(&mut counts, fate, out);
-        }
+            },
+        );
+        std::mem::swap(&mut self.ready, &mut self.next);
         counts
     }
+}
+
+/// Traces a prepared block of `photons` photons in its coherent order and appends the
+/// caustic photons in photon order.
+fn trace_prepared(
+    scene: &Scene,
+    emitter: &Emitter,
+    block: &Prepared,
+    photons: usize,
+    traced: &mut Vec<(usize, Fate)>,
+    fates: &mut Vec<Fate>,
+    out: &mut Vec<Caustic>,
+) -> Counts {
+    let (emitted, order) = (&block.emitted, &block.order);
+    order
+        .par_iter()
+        .enumerate()
+        .with_min_len(TASK as usize)
+        .map(|(j, &key)| {
+            // The block's photons (4.7 MB) outgrow the core's cache and are read here in
+            // sorted order, i.e. at random: ask for the next one's record in advance (an
+            // L3 miss per photon was 4% of the time on `sphere`).
+            if let Some(&next) = order.get(j + 1) {
+                let p = (&emitted[coherent::place(next)] as *const Emitted).cast::<u8>();
+                photon_map::prefetch(p);
+                photon_map::prefetch(p.wrapping_add(std::mem::size_of::<Emitted>() - 1));
+            }
+            let i = coherent::place(key);
+            let Some((e, rng)) = &emitted[i] else {
+                unreachable!("only emitted photons are ordered")
+            };
+            let mut rng = rng.clone();
+            (i, trace_emitted(scene, emitter, e, &mut rng))
+        })
+        .collect_into_vec(traced);
+    // Photons their light does not emit (no aimed region) count as absorbed.
+    fates.clear();
+    fates.resize(photons, Fate::Absorbed);
+    for &(i, fate) in traced.iter() {
+        fates[i] = fate;
+    }
+    let mut counts = Counts {
+        emitted: photons as u64,
+        ..Counts::default()
+    };
+    for &fate in fates.iter() {
+        tally(&mut counts, fate, out);
+    }
+    counts
 }
 
 /// Quantises a batch's caustic photons (RGBE, direction angles; in parallel) and writes them.
@@ -322,13 +399,14 @@ pub fn run<W: Write>(
             let wrote = rayon::in_place_scope(|s| {
                 if at < end {
                     s.spawn(|_| {
-                        let batch = at..end;
+                        let next = end..(end + BATCH).min(range.end);
                         let c = blocks.trace(
                             scene,
                             &emitter,
                             opts.seed,
                             opts.shard,
-                            batch,
+                            at..end,
+                            next,
                             &mut tracing,
                         );
                         traced = Some(c);

@@ -326,8 +326,9 @@ fn base64(data: &[u8]) -> String {
     s
 }
 
-/// Streaming: the peak memory of a run does not grow with the number of photons (20x more
-/// photons, a few MB of batches, the same peak within 4 MB).
+/// Streaming: the peak memory of a run does not grow with the number of photons (5x more
+/// photons, a few MB of batches, the same peak within 4 MB). Both runs have more batches than
+/// the pipeline holds at once (one written, one traced, one emitted), so both fill it.
 #[test]
 fn peak_memory_does_not_grow_with_the_photon_count() {
     let dir = tempfile::tempdir().unwrap();
@@ -347,7 +348,7 @@ fn peak_memory_does_not_grow_with_the_photon_count() {
             serde_json::from_slice(&std::fs::read(&stats).unwrap()).unwrap();
         json["peak_rss_bytes"].as_u64()
     };
-    let (Some(small), Some(large)) = (peak("100000"), peak("2000000")) else {
+    let (Some(small), Some(large)) = (peak("400000"), peak("2000000")) else {
         eprintln!("no VmHWM on this system: peak memory not checked");
         return;
     };
