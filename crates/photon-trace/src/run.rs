@@ -171,9 +171,11 @@ type Emitted = Option<(EmittedPhoton, PhotonRng)>;
 /// and sorted while this one is traced, and a thread that finishes one stage's tasks takes
 /// the other's. Wall time on two threads, alternating runs: `ring` 0.92x to 0.98x (medians
 /// of 6 to 10 rounds), `sphere` 0.99x, for one more block's buffers (peak RSS +5.5 MiB on
-/// `ring`). The main thread's writing had already filled part of the idle time.
+/// `ring`). The main thread's writing had already filled part of the idle time. A `Blocks`
+/// serves one run (one scene, emitter, seed and shard): a prepared block is known by its range
+/// alone.
 #[derive(Default)]
-pub struct Blocks {
+pub(crate) struct Blocks {
     /// The block to trace next, emitted and sorted.
     ready: Prepared,
     /// The one after it, being prepared.
@@ -241,7 +243,7 @@ impl Prepared {
 
 impl Blocks {
     /// Buffers for blocks of up to `photons` photons.
-    pub fn with_capacity(photons: usize) -> Blocks {
+    pub(crate) fn with_capacity(photons: usize) -> Blocks {
         Blocks {
             ready: Prepared::with_capacity(photons),
             next: Prepared::with_capacity(photons),
@@ -254,7 +256,7 @@ impl Blocks {
     /// in photon order; meanwhile emits and sorts `next` (empty: none), the block the next
     /// call will trace.
     #[allow(clippy::too_many_arguments)]
-    pub fn trace(
+    pub(crate) fn trace(
         &mut self,
         scene: &Scene,
         emitter: &Emitter,
