@@ -14,20 +14,9 @@ use photon_trace::{Aiming, Emitter, Sequence, Shard, trace_batch};
 use rayon::prelude::*;
 use scene::{Light, LightKind, Material, Scene, TriangleDesc};
 
-/// CPU seconds of this process so far (utime + stime, 100 Hz ticks).
+/// CPU seconds of this process so far, to the nanosecond.
 fn cpu_seconds() -> f64 {
-    let stat = std::fs::read_to_string("/proc/self/stat").unwrap_or_default();
-    let fields: Vec<&str> = stat
-        .rsplit_once(')')
-        .map(|(_, rest)| rest.split_whitespace().collect())
-        .unwrap_or_default();
-    let tick = |i: usize| {
-        fields
-            .get(i - 3)
-            .and_then(|v| v.parse::<f64>().ok())
-            .unwrap_or(0.0)
-    };
-    (tick(14) + tick(15)) / 100.0
+    tool_support::cpu_seconds().expect("a CPU-time clock (CLOCK_PROCESS_CPUTIME_ID)")
 }
 
 /// A 4 m floor at y = 0 under `n` mirrors of 4 cm, on a jittered grid over the floor at
@@ -138,10 +127,10 @@ fn main() {
                         .count() as u64
                 })
                 .sum();
-            let emit_rate = emitted as f64 / (cpu_seconds() - c0).max(0.01);
+            let emit_rate = emitted as f64 / (cpu_seconds() - c0).max(1e-6);
             let c1 = cpu_seconds();
             let (_, counts) = trace_batch(&scene, &emitter, 1, Shard::WHOLE, 0..photons);
-            let trace_rate = photons as f64 / (cpu_seconds() - c1).max(0.01);
+            let trace_rate = photons as f64 / (cpu_seconds() - c1).max(1e-6);
             println!(
                 "{n:>7} {:<9} {setup:>9.3} {emit_rate:>11.0} {trace_rate:>11.0} {:>8}",
                 format!("{aiming:?}"),

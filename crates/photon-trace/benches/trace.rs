@@ -4,7 +4,8 @@
 //! uniform on the sphere; the rate with the full hit record is printed too).
 //!
 //! All rates are per CPU-second of this process (the machine is shared; wall-clock rates would
-//! measure the other jobs), so 2 threads show the cost of parallelism, not the speed-up.
+//! measure the other jobs), so 2 threads show the cost of parallelism, not the speed-up. The
+//! CPU time is read to the nanosecond (`tool_support::cpu_seconds`).
 //!
 //! A second baseline replays the very rays the tracer casts (recorded from the same photons, in
 //! the order it casts them) through the raw query, first rays through the light buffer where
@@ -24,29 +25,16 @@ use photon_trace::{Aiming, Emitter, Sequence, Shard, trace_batch, trace_photon_o
 use rayon::prelude::*;
 use scene::{Ray, Scene};
 
-/// CPU time of this process so far (all threads; utime + stime of /proc/self/stat, in the
-/// usual 100 Hz clock ticks). The machine is shared, so the rates are per CPU-second.
-fn cpu_seconds() -> f64 {
-    let stat = std::fs::read_to_string("/proc/self/stat").unwrap_or_default();
-    let fields: Vec<&str> = stat
-        .rsplit_once(')')
-        .map(|(_, rest)| rest.split_whitespace().collect())
-        .unwrap_or_default();
-    // After the command name: state is field 3, utime 14 and stime 15 (1-based, whole line).
-    let tick = |i: usize| {
-        fields
-            .get(i - 3)
-            .and_then(|v| v.parse::<f64>().ok())
-            .unwrap_or(0.0)
-    };
-    (tick(14) + tick(15)) / 100.0
-}
-
-/// Wall and CPU seconds of `f`.
+/// Wall and CPU seconds of `f` (the wall time again where the CPU clock is missing).
 fn timed<T>(f: impl FnOnce() -> T) -> (T, f64, f64) {
-    let (c0, t0) = (cpu_seconds(), Instant::now());
+    let (c0, t0) = (tool_support::cpu_seconds(), Instant::now());
     let v = f();
-    (v, t0.elapsed().as_secs_f64(), cpu_seconds() - c0)
+    let wall = t0.elapsed().as_secs_f64();
+    let cpu = match (c0, tool_support::cpu_seconds()) {
+        (Some(a), Some(b)) => b - a,
+        _ => wall,
+    };
+    (v, wall, cpu)
 }
 
 fn random_ray(lo: Vec3, hi: Vec3, k: u64) -> Ray {

@@ -63,17 +63,6 @@ fn memory() -> Option<(u64, u64)> {
     Some((field("VmRSS:")?, field("VmHWM:")?))
 }
 
-/// CPU seconds (user + system) this process has used so far, from /proc/self/stat (in clock
-/// ticks, 100 a second on Linux): on a shared machine the wall time alone says little.
-fn cpu_seconds() -> Option<f64> {
-    let s = std::fs::read_to_string("/proc/self/stat").ok()?;
-    // Fields after the command name (which is in parentheses and may hold spaces).
-    let rest = &s[s.rfind(')')? + 2..];
-    let f: Vec<&str> = rest.split_whitespace().collect();
-    let ticks = f.get(11)?.parse::<f64>().ok()? + f.get(12)?.parse::<f64>().ok()?;
-    Some(ticks / 100.0)
-}
-
 /// Builds the sand of `cells` x `cells` quads and prints one JSON line.
 fn measure(cells: u32) {
     let before = memory();
@@ -103,11 +92,11 @@ fn measure(cells: u32) {
     }];
     let heap_input = heap_now();
     PEAK.store(heap_input, Relaxed);
-    let (t, cpu) = (Instant::now(), cpu_seconds());
+    let (t, cpu) = (Instant::now(), tool_support::cpu_seconds());
     let s = Scene::from_triangles(Path::new("sand"), tris, mats, vec![], vec![])
         .expect("the sand is a valid scene");
     let seconds_build = t.elapsed().as_secs_f64();
-    let cpu_build = cpu_seconds().zip(cpu).map(|(b, a)| b - a);
+    let cpu_build = tool_support::cpu_seconds().zip(cpu).map(|(b, a)| b - a);
     let after = memory();
     let scene_bytes = heap_now() - heap_before;
     let build_extra = PEAK.load(Relaxed) - heap_input;
@@ -123,7 +112,7 @@ fn measure(cells: u32) {
         .num_threads(1)
         .build()
         .unwrap();
-    let (t, cpu) = (Instant::now(), cpu_seconds());
+    let (t, cpu) = (Instant::now(), tool_support::cpu_seconds());
     let hits = pool.install(|| {
         (0..rays)
             .into_par_iter()
@@ -135,7 +124,7 @@ fn measure(cells: u32) {
             .count()
     });
     let mrays = rays as f64 / t.elapsed().as_secs_f64() / 1e6;
-    let cpu_rays = cpu_seconds().zip(cpu).map(|(b, a)| b - a);
+    let cpu_rays = tool_support::cpu_seconds().zip(cpu).map(|(b, a)| b - a);
     let opt = |v: Option<f64>, digits: usize| v.map_or("null".into(), |v| format!("{v:.digits$}"));
     let mib = |b: u64| b as f64 / (1 << 20) as f64;
     let peak_rss = match (before, after) {

@@ -1,7 +1,7 @@
 //! What the three pipeline tools (`photon-trace`, `photon-balance`, `caustic-render`) share,
 //! so they behave alike: outputs that appear whole or not at all ([`Output`]), the quiet end on
 //! a closed pipe and the one-line error format ([`finish`]), the refusal to write binary data
-//! to a terminal, peak memory, and the statistics JSON.
+//! to a terminal, peak memory, CPU time, and the statistics JSON.
 //!
 //! ```no_run
 //! use std::io::Write;
@@ -15,6 +15,7 @@
 //! }
 //! ```
 
+mod cpu_time;
 mod exit;
 mod memory;
 mod output;
@@ -22,6 +23,7 @@ mod signals;
 mod stats;
 mod terminal;
 
+pub use cpu_time::cpu_seconds;
 pub use exit::{finish, is_broken_pipe, warn};
 pub use memory::{available_memory_bytes, peak_rss_bytes};
 pub use output::{Output, check_distinct, write_atomically};
