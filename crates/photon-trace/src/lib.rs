@@ -52,5 +52,6 @@ pub use sequence::Sequence;
 pub use shard::Shard;
 pub use stats::{Counts, TraceStats};
 pub use trace::{
-    Caustic, Fate, MAX_BOUNCES, trace_photon, trace_photon_from, trace_photon_observed,
+    Caustic, Fate, MAX_BOUNCES, trace_photon, trace_photon_among_mirrors, trace_photon_from,
+    trace_photon_observed,
 };

@@ -16,7 +16,7 @@ use crate::rng::PhotonRng;
 use crate::sequence::Sequence;
 use crate::shard::Shard;
 use crate::stats::{Counts, LightStats, TraceStats};
-use crate::trace::{Caustic, Fate, trace_photon, trace_photon_from};
+use crate::trace::{Caustic, Fate, trace_photon, trace_photon_among_mirrors, trace_photon_from};
 
 /// Photons per batch: traced in parallel, then written before the next batch starts.
 pub const BATCH: u64 = 1 << 16;
@@ -52,6 +52,7 @@ pub fn trace_range(
 ) -> Counts {
     let mut counts = Counts::default();
     let emission = emitter.seeded(seed);
+    let mirrors = scene.mirrors_only();
     for j in local {
         let k = shard.global(j);
         // Photons are traced one after another here: a photon's time is enough for either
@@ -63,19 +64,31 @@ pub fn trace_range(
             counts.absorbed += 1;
             continue;
         };
-        let fate = trace_emitted(scene, emitter, &e, &mut rng);
+        let fate = trace_emitted(scene, emitter, &e, &mut rng, mirrors);
         tally(&mut counts, fate, out);
     }
     counts
 }
 
-/// Traces an emitted photon, its first hit through its light's buffer where it has one.
+/// Traces an emitted photon, its first hit through its light's buffer where it has one;
+/// `mirrors`: [`Scene::mirrors_only`].
 #[inline]
-fn trace_emitted(scene: &Scene, emitter: &Emitter, e: &EmittedPhoton, rng: &mut PhotonRng) -> Fate {
-    // Two copies of the tracer: without a buffer, its first-hit branch folds away.
-    match emitter.light_buffer(e.light) {
-        Some(b) => trace_photon_from(scene, Some(b), e.origin, e.direction, e.power, rng),
-        None => trace_photon(scene, e.origin, e.direction, e.power, rng),
+fn trace_emitted(
+    scene: &Scene,
+    emitter: &Emitter,
+    e: &EmittedPhoton,
+    rng: &mut PhotonRng,
+    mirrors: bool,
+) -> Fate {
+    let (o, d, p) = (e.origin, e.direction, e.power);
+    let buffer = emitter.light_buffer(e.light);
+    if mirrors {
+        return trace_photon_among_mirrors(scene, buffer, o, d, p, rng);
+    }
+    // Two copies of the general tracer: without a buffer, its first-hit branch folds away.
+    match buffer {
+        Some(b) => trace_photon_from(scene, Some(b), o, d, p, rng),
+        None => trace_photon(scene, o, d, p, rng),
     }
 }
 
@@ -304,6 +317,7 @@ fn trace_prepared(
     out: &mut Vec<Caustic>,
 ) -> Counts {
     let (emitted, order) = (&block.emitted, &block.order);
+    let mirrors = scene.mirrors_only();
     order
         .par_iter()
         .enumerate()
@@ -322,7 +336,7 @@ fn trace_prepared(
                 unreachable!("only emitted photons are ordered")
             };
             let mut rng = rng.clone();
-            (i, trace_emitted(scene, emitter, e, &mut rng))
+            (i, trace_emitted(scene, emitter, e, &mut rng, mirrors))
         })
         .collect_into_vec(traced);
     // Photons their light does not emit (no aimed region) count as absorbed.

@@ -2,7 +2,7 @@
 //! non-specular surface (the caustic map holds L S+ D paths only).
 
 use glam::Vec3;
-use scene::{LightBuffer, MediumStack, Ray, Scattering, Scene, specular};
+use scene::{LightBuffer, Material, MediumStack, Ray, Scattering, Scene, specular};
 
 use crate::rng::PhotonRng;
 
@@ -59,7 +59,7 @@ pub fn trace_photon(
     power: Vec3,
     rng: &mut PhotonRng,
 ) -> Fate {
-    traced(scene, None, origin, direction, power, rng, &mut |_| {})
+    traced::<false>(scene, None, origin, direction, power, rng, &mut |_| {})
 }
 
 /// [`trace_photon`] for a photon of the light `buffer` was built for: its first hit is found
@@ -72,7 +72,24 @@ pub fn trace_photon_from(
     power: Vec3,
     rng: &mut PhotonRng,
 ) -> Fate {
-    traced(scene, buffer, origin, direction, power, rng, &mut |_| {})
+    traced::<false>(scene, buffer, origin, direction, power, rng, &mut |_| {})
+}
+
+/// [`trace_photon_from`] for a scene whose specular surfaces are all mirrors
+/// ([`Scene::mirrors_only`]): the same fate, with the reflection computed in place instead of
+/// through `specular::scatter`'s 120-byte result. `mirror` 0.91x to 0.93x the time,
+/// `mirror-schlick` 0.92x, `ring` 0.98x to 1.01x (one thread, paired runs). A copy of its own:
+/// the scattering inlined into the general tracer made `sphere` 1.02x to 1.03x the time.
+pub fn trace_photon_among_mirrors(
+    scene: &Scene,
+    buffer: Option<&LightBuffer>,
+    origin: Vec3,
+    direction: Vec3,
+    power: Vec3,
+    rng: &mut PhotonRng,
+) -> Fate {
+    debug_assert!(scene.mirrors_only());
+    traced::<true>(scene, buffer, origin, direction, power, rng, &mut |_| {})
 }
 
 /// [`trace_photon`], telling `on_ray` every ray it casts (the benchmark replays them).
@@ -84,11 +101,12 @@ pub fn trace_photon_observed(
     rng: &mut PhotonRng,
     on_ray: &mut impl FnMut(&Ray),
 ) -> Fate {
-    traced(scene, None, origin, direction, power, rng, on_ray)
+    traced::<false>(scene, None, origin, direction, power, rng, on_ray)
 }
 
+/// The tracer; `MIRRORS`: the scene's specular surfaces are all mirrors.
 #[inline(always)]
-fn traced(
+fn traced<const MIRRORS: bool>(
     scene: &Scene,
     mut buffer: Option<&LightBuffer>,
     origin: Vec3,
@@ -118,7 +136,14 @@ fn traced(
         power *= specular::transmittance(&media, hit.t);
         let d = ray.direction;
         let material = scene.material(&hit);
-        let Some(scattering) = specular::scatter(material, &hit, d, &media) else {
+        let scattering = match material {
+            &Material::Mirror { reflectance } if MIRRORS => {
+                Some(Scattering::Mirror(specular::mirror(reflectance, &hit, d)))
+            }
+            m if MIRRORS && !m.is_specular() => None,
+            m => specular::scatter(m, &hit, d, &media),
+        };
+        let Some(scattering) = scattering else {
             if !material.receives_caustics() {
                 return Fate::Absorbed;
             }
@@ -164,7 +189,7 @@ fn traced(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use scene::{Material, TriangleDesc};
+    use scene::TriangleDesc;
     use test_kit::scenes::{cuboid, point_light, quad, smooth_sphere};
 
     fn floor(material: u32) -> [TriangleDesc; 2] {
@@ -239,6 +264,76 @@ mod tests {
                 err[ch]
             );
         }
+    }
+
+    #[test]
+    fn the_mirrors_only_tracer_gives_the_general_tracers_fates() {
+        // Two tilted mirrors (one smooth-shaded, one coloured), a black box and a Lambertian
+        // floor: photons in every direction from inside, each traced by both tracers with the
+        // same numbers, meet mirrors, the black box, the floor directly and the sky.
+        let mut tris = floor(0).to_vec();
+        tris.extend(quad(
+            [
+                Vec3::new(-1.0, 1.0, -1.0),
+                Vec3::new(1.0, 1.2, -1.0),
+                Vec3::new(1.0, 1.2, 1.0),
+                Vec3::new(-1.0, 1.0, 1.0),
+            ],
+            -Vec3::Y,
+            1,
+            1,
+        ));
+        tris.extend(smooth_sphere(Vec3::new(0.6, 0.4, 0.3), 0.2, 6, 12, 2, 2));
+        tris.extend(cuboid(
+            Vec3::new(-0.8, 0.0, -0.8),
+            Vec3::new(-0.5, 0.3, -0.5),
+            3,
+            3,
+        ));
+        let s = scene(
+            tris,
+            vec![
+                Material::Lambert {
+                    albedo: Vec3::splat(0.5),
+                },
+                Material::Mirror {
+                    reflectance: Vec3::new(0.9, 0.5, 0.2),
+                },
+                Material::Mirror {
+                    reflectance: Vec3::ONE,
+                },
+                Material::Black,
+            ],
+        );
+        assert!(s.mirrors_only());
+        let mut kinds = [0u32; 5];
+        for k in 0..20_000u64 {
+            let mut r = PhotonRng::new(11, k);
+            let z = 1.0 - 2.0 * r.next_f32();
+            let phi = std::f32::consts::TAU * r.next_f32();
+            let q = (1.0 - z * z).max(0.0).sqrt();
+            let d = Vec3::new(q * phi.cos(), z, q * phi.sin());
+            let o = Vec3::new(0.1, 0.6, -0.2);
+            let (mut a, mut b) = (PhotonRng::new(12, k), PhotonRng::new(12, k));
+            let general = trace_photon(&s, o, d, Vec3::ONE, &mut a);
+            let mirrors = trace_photon_among_mirrors(&s, None, o, d, Vec3::ONE, &mut b);
+            assert_eq!(general, mirrors, "photon {k}");
+            kinds[match general {
+                Fate::Stored(_) => 0,
+                Fate::Absorbed => 1,
+                Fate::Escaped => 2,
+                Fate::Direct => 3,
+                Fate::Capped => 4,
+            }] += 1;
+        }
+        assert!(kinds[..4].iter().all(|&n| n > 100), "fates {kinds:?}");
+        // A scene with glass is not one of mirrors only.
+        let glass = Material::Dielectric {
+            ior: 1.5,
+            absorption: Vec3::ZERO,
+            priority: 0,
+        };
+        assert!(!scene(floor(0).to_vec(), vec![glass]).mirrors_only());
     }
 
     #[test]

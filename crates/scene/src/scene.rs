@@ -452,6 +452,14 @@ impl Scene {
         !self.specular.is_empty()
     }
 
+    /// Whether every specular material is a mirror (no dielectric: no media to follow).
+    pub fn mirrors_only(&self) -> bool {
+        !self
+            .materials
+            .iter()
+            .any(|m| matches!(m, Material::Dielectric { .. }))
+    }
+
     pub fn material(&self, hit: &Hit) -> &Material {
         &self.materials[hit.material as usize]
     }

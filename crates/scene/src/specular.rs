@@ -138,24 +138,7 @@ impl Boundary {
 /// when the material is not specular (a receiver, or black).
 pub fn scatter(material: &Material, hit: &Hit, d: Vec3, media: &MediumStack) -> Option<Scattering> {
     match *material {
-        Material::Mirror { reflectance } => {
-            let (normal, shading) = facing_normal(hit, d);
-            let mut r = reflect(d, normal);
-            let ng = facing(hit.geometric_normal, -d);
-            let (normal, shading) = if r.dot(ng) > 0.0 {
-                (normal, shading)
-            } else {
-                r = reflect(d, ng);
-                (ng, false)
-            };
-            Some(Scattering::Mirror(Branch {
-                direction: r,
-                weight: reflectance,
-                normal,
-                shading,
-                eta: None,
-            }))
-        }
+        Material::Mirror { reflectance } => Some(Scattering::Mirror(mirror(reflectance, hit, d))),
         Material::Dielectric {
             ior,
             absorption,
@@ -182,6 +165,28 @@ pub fn scatter(material: &Material, hit: &Hit, d: Vec3, media: &MediumStack) -> 
             }
         }
         _ => None,
+    }
+}
+
+/// A perfect mirror's reflection at `hit` of a ray along unit `d`: [`scatter`]'s for
+/// [`Material::Mirror`], which a caller that meets only mirrors can have inline.
+#[inline(always)]
+pub fn mirror(reflectance: Vec3, hit: &Hit, d: Vec3) -> Branch {
+    let (normal, shading) = facing_normal(hit, d);
+    let mut r = reflect(d, normal);
+    let ng = facing(hit.geometric_normal, -d);
+    let (normal, shading) = if r.dot(ng) > 0.0 {
+        (normal, shading)
+    } else {
+        r = reflect(d, ng);
+        (ng, false)
+    };
+    Branch {
+        direction: r,
+        weight: reflectance,
+        normal,
+        shading,
+        eta: None,
     }
 }
 
