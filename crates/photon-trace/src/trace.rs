@@ -268,9 +268,10 @@ mod tests {
 
     #[test]
     fn the_mirrors_only_tracer_gives_the_general_tracers_fates() {
-        // Two tilted mirrors (one smooth-shaded, one coloured), a black box and a Lambertian
-        // floor: photons in every direction from inside, each traced by both tracers with the
-        // same numbers, meet mirrors, the black box, the floor directly and the sky.
+        // A tilted coloured mirror, a smooth-shaded mirror ball, a black box and a Lambertian
+        // floor: photons in every direction from between them, each traced by both tracers
+        // with the same numbers, meet the mirrors, the black box, the floor directly and the
+        // sky.
         let mut tris = floor(0).to_vec();
         tris.extend(quad(
             [
