@@ -170,7 +170,7 @@ impl Whitted<'_> {
                 return;
             }
             st.counters.specular_rays += 1;
-            pending.push((Ray::new(hit.spawn(direction), direction), next));
+            pending.push((hit.spawn_ray(direction), next));
         };
         let along = |b: &Branch| at_hit.and_then(|d| b.differential(ray.direction, &d, &hit, dn));
         match scattering {

@@ -161,7 +161,7 @@ fn traced<const MIRRORS: bool>(
             Scattering::Pass { crossing } => {
                 // Inside a medium of higher priority: not a boundary, go straight on.
                 media.cross(crossing);
-                ray = Ray::new(hit.spawn(d), d);
+                ray = hit.spawn_ray(d);
                 continue;
             }
             Scattering::Mirror(b) => {
@@ -181,7 +181,7 @@ fn traced<const MIRRORS: bool>(
             }
         };
         specular_bounces += 1;
-        ray = Ray::new(hit.spawn(direction), direction);
+        ray = hit.spawn_ray(direction);
     }
     Fate::Capped
 }

@@ -101,10 +101,19 @@ pub(crate) const T_MIN: f32 = f32::MIN_POSITIVE;
 
 /// Closest hit: (index in `triangles`, t in world units), with `triangles` in the BVH's
 /// primitive order and coordinates times `scale`. No hit record: the benchmarks' baseline.
+///
+/// Here and in [`any`] and [`closest_uv`] the triangle a spawned ray leaves (`Ray::leaving`)
+/// is not tested: the origin is offset to the side the ray travels to, so that triangle's
+/// plane lies behind it and the test could only reject it (a third of the triangle tests of
+/// a photon's second ray on `sphere`).
 #[inline]
 pub fn closest(tree: &Bvh8, triangles: &[Packed], scale: f32, ray: &Ray) -> Option<(u32, f32)> {
     let (space, r) = prepare(ray, scale);
+    let leaving = ray.leaving;
     tree.closest(&r, |id, t_max| {
+        if id == leaving {
+            return None;
+        }
         intersect_soa(&space, &triangles[id as usize].tri, T_MIN, t_max).map(|h| (h.t, ()))
     })
     .map(|(id, t, ())| (id, t / scale))
@@ -114,7 +123,11 @@ pub fn closest(tree: &Bvh8, triangles: &[Packed], scale: f32, ray: &Ray) -> Opti
 #[inline]
 pub fn any(tree: &Bvh8, triangles: &[Packed], scale: f32, ray: &Ray) -> bool {
     let (space, r) = prepare(ray, scale);
+    let leaving = ray.leaving;
     tree.any(&r, |id, t_max| {
+        if id == leaving {
+            return None;
+        }
         intersect_soa(&space, &triangles[id as usize].tri, T_MIN, t_max).map(|h| h.t)
     })
 }
@@ -138,7 +151,11 @@ pub fn closest_uv(
     ray: &Ray,
 ) -> Option<(u32, f32, Barycentric)> {
     let (space, r) = prepare(ray, scale);
+    let leaving = ray.leaving;
     tree.closest(&r, |id, t_max| {
+        if id == leaving {
+            return None;
+        }
         intersect_soa(&space, &triangles[id as usize].tri, T_MIN, t_max)
             .map(|h| (h.t, Barycentric { u: h.u, v: h.v }))
     })

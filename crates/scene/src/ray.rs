@@ -10,7 +10,13 @@ pub struct Ray {
     /// Unit vector.
     pub direction: Vec3,
     pub t_max: f32,
+    /// The triangle (internal BVH order) a spawned ray leaves, which no query of it tests
+    /// ([`LEAVES_NONE`] for other rays): see [`crate::Hit::spawn_ray`].
+    pub(crate) leaving: u32,
 }
+
+/// [`Ray::leaving`] of a ray that leaves no triangle.
+pub(crate) const LEAVES_NONE: u32 = u32::MAX;
 
 impl Ray {
     /// An unbounded ray.
@@ -19,6 +25,7 @@ impl Ray {
             origin,
             direction,
             t_max: f32::INFINITY,
+            leaving: LEAVES_NONE,
         }
     }
 
@@ -28,6 +35,7 @@ impl Ray {
             origin,
             direction,
             t_max,
+            leaving: LEAVES_NONE,
         }
     }
 

@@ -44,9 +44,13 @@ impl Hit {
         offset::offset_origin(self.position, self.geometric_normal, self.error, direction)
     }
 
-    /// A ray from the hit in the unit `direction`.
+    /// A ray from the hit in the unit `direction`. The triangle hit is left out of the ray's
+    /// queries: the offset puts it behind the ray.
     pub fn spawn_ray(&self, direction: Vec3) -> Ray {
-        Ray::new(self.spawn(direction), direction)
+        Ray {
+            leaving: self.triangle,
+            ..Ray::new(self.spawn(direction), direction)
+        }
     }
 
     /// A shadow segment from the hit towards the point `target` (ends at the target).
@@ -59,7 +63,10 @@ impl Hit {
             // Target on the surface itself: an empty segment, which nothing occludes.
             return Ray::segment(origin, Vec3::Y, 0.0);
         }
-        Ray::segment(origin, to / len, len)
+        Ray {
+            leaving: self.triangle,
+            ..Ray::segment(origin, to / len, len)
+        }
     }
 
     /// Whether `direction` (a travel direction) arrives on the front side of the surface.
@@ -294,7 +301,9 @@ impl Scene {
         buffer: &LightBuffer,
         ray: &Ray,
     ) -> Option<Option<(u32, f32, bvh::Barycentric)>> {
-        if ray.origin != buffer.origin() {
+        // A spawned ray's triangle is left out by the BVH query alone (it never starts at the
+        // light anyway).
+        if ray.origin != buffer.origin() || ray.leaving != crate::ray::LEAVES_NONE {
             return None;
         }
         let g = &self.geometry;

@@ -4,7 +4,7 @@
 use std::path::Path;
 
 use glam::Vec3;
-use scene::{Material, Ray, Scene, TriangleDesc, dielectric, reflect};
+use scene::{Hit, Material, Ray, Scene, TriangleDesc, dielectric, reflect};
 
 use test_kit::Rng;
 
@@ -142,8 +142,13 @@ fn the_same_scene_scaled_by_1e_3_and_1e3_gives_the_same_hits() {
 
 /// Rays spawned from a convex glass sphere: reflected rays leave it for good, refracted ones
 /// cross it to another triangle at a distance of the chord, at any scale and far from the origin.
+/// Checked on rays from the offset origin alone (`Ray::new(h.spawn(d), d)`, which every query
+/// tests against all triangles); `spawn_ray`, which leaves the hit triangle out of the queries,
+/// must find the very same hits.
 #[test]
 fn spawned_rays_never_hit_their_own_surface() {
+    let offset_only = |h: &Hit, d: Vec3| Ray::new(h.spawn(d), d);
+    let mut spawned = 0;
     for (scale, shift) in [
         (1.0, Vec3::ZERO),
         (1e-3, Vec3::ZERO),
@@ -171,20 +176,30 @@ fn spawned_rays_never_hit_their_own_surface() {
                 if d.dot(ng) <= 0.0 {
                     continue;
                 }
-                if let Some(again) = s.intersect(&h.spawn_ray(d)) {
+                let again = s.intersect(&offset_only(&h, d));
+                if let Some(again) = again {
                     assert!(
                         again.material != 1,
                         "case {i} scale {scale}: reflected ray hit the sphere again at t = {}",
                         again.t
                     );
                 }
+                assert_eq!(
+                    s.intersect(&h.spawn_ray(d)),
+                    again,
+                    "case {i} scale {scale}"
+                );
+                assert_eq!(s.occluded(&h.spawn_ray(d)), s.occluded(&offset_only(&h, d)));
+                spawned += 1;
             }
             // Into the sphere: the next hit is the far side, not the entry triangle.
             let d = (-ng + 0.3 * rng.dir()).normalize();
             if d.dot(ng) < 0.0 {
                 let inner = s
-                    .intersect(&h.spawn_ray(d))
+                    .intersect(&offset_only(&h, d))
                     .expect("inside a closed sphere");
+                assert_eq!(s.intersect(&h.spawn_ray(d)), Some(inner), "case {i}");
+                spawned += 1;
                 assert_eq!(inner.material, 1);
                 assert!(
                     inner.primitive != h.primitive,
@@ -195,6 +210,7 @@ fn spawned_rays_never_hit_their_own_surface() {
             }
         }
     }
+    assert!(spawned > 40_000, "{spawned} spawned rays");
 }
 
 /// Brute-force closest hit over all triangles (Moeller-Trumbore in f64).
