@@ -8,6 +8,7 @@ use obvhs::{BvhBuildParams, aabb::Aabb, cwbvh::builder::build_cwbvh, triangle::T
 
 use crate::Ray;
 use crate::bvh8::{BoxRay, Bvh8, TooDeep};
+use crate::convex::NOT_CONVEX;
 use crate::geometry::Packed;
 use crate::watertight::{RaySpace, intersect_soa};
 
@@ -104,13 +105,34 @@ pub(crate) const T_MIN: f32 = f32::MIN_POSITIVE;
 ///
 /// Here and in [`any`] and [`closest_uv`] the triangle a spawned ray leaves (`Ray::leaving`)
 /// is not tested: the origin is offset to the side the ray travels to, so that triangle's
-/// plane lies behind it and the test could only reject it (a third of the triangle tests of
-/// a photon's second ray on `sphere`).
+/// plane lies behind it and the test could only reject it. Nor, for a ray leaving a convex
+/// object through its front side (`Ray::outside`), are the subtrees holding that object
+/// alone entered (see `convex`): that traversal is a copy out of line, so that the common
+/// one inlined into the callers stays as it was (inlined too, it cost `ring`, which has no
+/// such rays, 35 instructions a photon).
 #[inline]
 pub fn closest(tree: &Bvh8, triangles: &[Packed], scale: f32, ray: &Ray) -> Option<(u32, f32)> {
+    if ray.outside != NOT_CONVEX {
+        return closest_outside(tree, triangles, scale, ray);
+    }
+    closest_in::<false>(tree, triangles, scale, ray)
+}
+
+#[inline(never)]
+fn closest_outside(tree: &Bvh8, triangles: &[Packed], scale: f32, ray: &Ray) -> Option<(u32, f32)> {
+    closest_in::<true>(tree, triangles, scale, ray)
+}
+
+#[inline(always)]
+fn closest_in<const OUTSIDE: bool>(
+    tree: &Bvh8,
+    triangles: &[Packed],
+    scale: f32,
+    ray: &Ray,
+) -> Option<(u32, f32)> {
     let (space, r) = prepare(ray, scale);
     let leaving = ray.leaving;
-    tree.closest(&r, |id, t_max| {
+    tree.closest::<OUTSIDE, _>(&r, ray.outside, |id, t_max| {
         if id == leaving {
             return None;
         }
@@ -122,9 +144,22 @@ pub fn closest(tree: &Bvh8, triangles: &[Packed], scale: f32, ray: &Ray) -> Opti
 /// Whether anything is hit in (0, t_max).
 #[inline]
 pub fn any(tree: &Bvh8, triangles: &[Packed], scale: f32, ray: &Ray) -> bool {
+    if ray.outside != NOT_CONVEX {
+        return any_outside(tree, triangles, scale, ray);
+    }
+    any_in::<false>(tree, triangles, scale, ray)
+}
+
+#[inline(never)]
+fn any_outside(tree: &Bvh8, triangles: &[Packed], scale: f32, ray: &Ray) -> bool {
+    any_in::<true>(tree, triangles, scale, ray)
+}
+
+#[inline(always)]
+fn any_in<const OUTSIDE: bool>(tree: &Bvh8, triangles: &[Packed], scale: f32, ray: &Ray) -> bool {
     let (space, r) = prepare(ray, scale);
     let leaving = ray.leaving;
-    tree.any(&r, |id, t_max| {
+    tree.any::<OUTSIDE>(&r, ray.outside, |id, t_max| {
         if id == leaving {
             return None;
         }
@@ -150,9 +185,44 @@ pub fn closest_uv(
     scale: f32,
     ray: &Ray,
 ) -> Option<(u32, f32, Barycentric)> {
+    if ray.outside != NOT_CONVEX {
+        return closest_uv_outside(tree, triangles, scale, ray);
+    }
+    closest_uv_plain(tree, triangles, scale, ray)
+}
+
+// Never: inlined into the tracer's loop (which it was not before the copy for convex
+// objects) it ran `ring` 1.05x slower.
+#[inline(never)]
+fn closest_uv_plain(
+    tree: &Bvh8,
+    triangles: &[Packed],
+    scale: f32,
+    ray: &Ray,
+) -> Option<(u32, f32, Barycentric)> {
+    closest_uv_in::<false>(tree, triangles, scale, ray)
+}
+
+#[inline(never)]
+fn closest_uv_outside(
+    tree: &Bvh8,
+    triangles: &[Packed],
+    scale: f32,
+    ray: &Ray,
+) -> Option<(u32, f32, Barycentric)> {
+    closest_uv_in::<true>(tree, triangles, scale, ray)
+}
+
+#[inline(always)]
+fn closest_uv_in<const OUTSIDE: bool>(
+    tree: &Bvh8,
+    triangles: &[Packed],
+    scale: f32,
+    ray: &Ray,
+) -> Option<(u32, f32, Barycentric)> {
     let (space, r) = prepare(ray, scale);
     let leaving = ray.leaving;
-    tree.closest(&r, |id, t_max| {
+    tree.closest::<OUTSIDE, _>(&r, ray.outside, |id, t_max| {
         if id == leaving {
             return None;
         }

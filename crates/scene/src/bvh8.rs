@@ -16,6 +16,8 @@ use glam::Vec3A;
 use obvhs::aabb::Aabb;
 use obvhs::cwbvh::CwBvh;
 
+use crate::convex::NOT_CONVEX;
+
 /// Lanes of a node.
 const WIDTH: usize = 8;
 
@@ -31,12 +33,15 @@ pub const MAX_DEPTH: usize = (STACK - 1) / (WIDTH - 1);
 const LEAF: u32 = 1 << 31;
 
 /// Eight child boxes as planes (min x, y, z, then max x, y, z; empty lanes hold an inverted
-/// box that no ray enters) and the children's entries.
+/// box that no ray enters), the children's entries and the convex object each child's
+/// subtree holds alone (`convex::NOT_CONVEX` for none, or several): in the 32 bytes the
+/// alignment leaves free.
 #[derive(Clone, Copy, Debug)]
 #[repr(C, align(64))]
 struct Node {
     planes: [[f32; WIDTH]; 6],
     entries: [u32; WIDTH],
+    objects: [u32; WIDTH],
 }
 
 /// The tree: node 0 is the root.
@@ -148,6 +153,7 @@ impl Bvh8 {
             // SSE min and max drop NaN operands), and an entry 0 there would be the root again,
             // pushed without end past the unchecked stack.
             entries: [LEAF; WIDTH],
+            objects: [NOT_CONVEX; WIDTH],
         });
         let node = bvh.nodes[index];
         let mut total = Aabb::empty();
@@ -174,13 +180,51 @@ impl Bvh8 {
         (here as u32, total)
     }
 
+    /// Records, for each child, the convex object its subtree holds alone: `tags[i]` is
+    /// primitive `i`'s (see `convex::tags`).
+    pub fn label(&mut self, tags: &[u32]) {
+        if !self.nodes.is_empty() {
+            self.label_node(0, tags);
+        }
+    }
+
+    /// The tag node `index`'s subtree holds alone (NOT_CONVEX for several), None if empty.
+    fn label_node(&mut self, index: usize, tags: &[u32]) -> Option<u32> {
+        let mut common = None;
+        for lane in 0..WIDTH {
+            let entry = self.nodes[index].entries[lane];
+            let tag = if entry & LEAF != 0 {
+                let first = (entry & ((1 << 29) - 1)) as usize;
+                let prims = &tags[first..first + ((entry >> 29) & 3) as usize];
+                match prims.first() {
+                    None => continue,
+                    Some(&t) if prims.iter().all(|&p| p == t) => t,
+                    Some(_) => NOT_CONVEX,
+                }
+            } else {
+                match self.label_node(entry as usize, tags) {
+                    Some(t) => t,
+                    None => continue,
+                }
+            };
+            self.nodes[index].objects[lane] = tag;
+            common = Some(match common {
+                Some(c) if c != tag => NOT_CONVEX,
+                _ => tag,
+            });
+        }
+        common
+    }
+
     /// Closest hit with `t` in (0, `ray.t_max`): `intersect(primitive, t_max)` returns the
     /// primitive's hit distance, when it is at most `t_max`, with what the caller keeps of the
-    /// hit. Of equal distances the lowest primitive index wins.
+    /// hit. Of equal distances the lowest primitive index wins. `OUTSIDE`: children holding
+    /// convex object `outside` alone are not entered.
     #[inline(always)]
-    pub fn closest<T: Copy + Default>(
+    pub fn closest<const OUTSIDE: bool, T: Copy + Default>(
         &self,
         ray: &BoxRay,
+        outside: u32,
         mut intersect: impl FnMut(u32, f32) -> Option<(f32, T)>,
     ) -> Option<(u32, f32, T)> {
         // Index 0 until a hit: a hit at exactly t_max (tied with "nothing") is not taken.
@@ -202,7 +246,10 @@ impl Bvh8 {
                 }
             } else {
                 let node = &self.nodes[entry as usize];
-                let (mask, tnear) = hits(node, ray, best.1);
+                let (mut mask, tnear) = hits(node, ray, best.1);
+                if OUTSIDE {
+                    mask &= !lanes_holding(node, outside);
+                }
                 if mask.is_power_of_two() {
                     // One child hit, within the closest hit (the test's t_max): descend
                     // without a round trip through the stack.
@@ -225,9 +272,15 @@ impl Bvh8 {
     }
 
     /// Whether any primitive is hit with `t` in (0, `ray.t_max`): `intersect(primitive, t_max)`
-    /// returns its hit distance when it is at most `t_max`. Stops at the first.
+    /// returns its hit distance when it is at most `t_max`. Stops at the first. `OUTSIDE`: as
+    /// for [`Bvh8::closest`].
     #[inline(always)]
-    pub fn any(&self, ray: &BoxRay, mut intersect: impl FnMut(u32, f32) -> Option<f32>) -> bool {
+    pub fn any<const OUTSIDE: bool>(
+        &self,
+        ray: &BoxRay,
+        outside: u32,
+        mut intersect: impl FnMut(u32, f32) -> Option<f32>,
+    ) -> bool {
         let mut stack = Stack::new();
         if self.nodes.is_empty() {
             return false;
@@ -243,7 +296,10 @@ impl Bvh8 {
                 }
             } else {
                 let node = &self.nodes[entry as usize];
-                let (mask, tnear) = hits(node, ray, ray.t_max);
+                let (mut mask, tnear) = hits(node, ray, ray.t_max);
+                if OUTSIDE {
+                    mask &= !lanes_holding(node, outside);
+                }
                 if mask.is_power_of_two() {
                     entry = node.entries[mask.trailing_zeros() as usize & (WIDTH - 1)];
                     continue;
@@ -338,6 +394,15 @@ impl Stack {
         }
         self.len = len;
     }
+}
+
+/// The lanes whose subtree holds convex object `tag` alone.
+#[inline(always)]
+fn lanes_holding(node: &Node, tag: u32) -> u32 {
+    node.objects
+        .iter()
+        .enumerate()
+        .fold(0, |m, (lane, &t)| m | ((t == tag) as u32) << lane)
 }
 
 /// The lanes whose box the ray enters before leaving it within [0, `t_max`], and the entry
@@ -444,7 +509,7 @@ mod tests {
         let (tree, order, boxes) = row(n);
         let ray = BoxRay::new(Vec3A::new(-1.0, 0.5, 0.5), Vec3A::X, f32::INFINITY);
         let mut seen = vec![false; n];
-        let hit = tree.closest(&ray, |id, t_max| {
+        let hit = tree.closest::<false, _>(&ray, NOT_CONVEX, |id, t_max| {
             seen[id as usize] = true;
             let t = boxes[order[id as usize] as usize].min.x + 1.0;
             (t <= t_max).then_some((t, ()))
@@ -454,10 +519,13 @@ mod tests {
         assert_eq!(t, 1.0);
         // Nearest first: far leaves are culled once the first box is hit.
         assert!(seen.iter().filter(|&&s| s).count() < n / 4);
-        assert!(tree.any(&ray, |_, _| Some(0.5)));
+        assert!(tree.any::<false>(&ray, NOT_CONVEX, |_, _| Some(0.5)));
         let away = BoxRay::new(Vec3A::new(-1.0, 0.5, 0.5), -Vec3A::X, f32::INFINITY);
-        assert!(!tree.any(&away, |_, _| Some(0.5)));
-        assert!(tree.closest(&away, |_, _| Some((0.5, ()))).is_none());
+        assert!(!tree.any::<false>(&away, NOT_CONVEX, |_, _| Some(0.5)));
+        assert!(
+            tree.closest::<false, _>(&away, NOT_CONVEX, |_, _| Some((0.5, ())))
+                .is_none()
+        );
     }
 
     /// A node with two children hit opens the nearer first, from either side, so the farther
@@ -471,7 +539,7 @@ mod tests {
         for (x, dir, near) in [(-10.0, Vec3A::X, 0), (110.0, -Vec3A::X, 1)] {
             let ray = BoxRay::new(Vec3A::new(x, 0.5, 0.5), dir, f32::INFINITY);
             let mut tested = Vec::new();
-            let hit = tree.closest(&ray, |id, t_max| {
+            let hit = tree.closest::<false, _>(&ray, NOT_CONVEX, |id, t_max| {
                 let b = boxes[order[id as usize] as usize];
                 tested.push(order[id as usize]);
                 let t = if dir.x > 0.0 {
@@ -496,7 +564,7 @@ mod tests {
         for dir in [Vec3A::X, -Vec3A::X, Vec3A::Y, -Vec3A::Z] {
             let ray = BoxRay::new(Vec3A::splat(0.5) - 2.0 * dir, dir, f32::INFINITY);
             let mut tested = 0;
-            let hit = tree.closest(&ray, |_, t_max| {
+            let hit = tree.closest::<false, _>(&ray, NOT_CONVEX, |_, t_max| {
                 tested += 1;
                 (1.5 <= t_max).then_some((1.5, ()))
             });

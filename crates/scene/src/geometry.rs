@@ -5,7 +5,7 @@ use obvhs::triangle::Triangle;
 
 use crate::bvh8::TooDeep;
 use crate::watertight::Soa;
-use crate::{bvh, offset};
+use crate::{bvh, convex, offset};
 
 /// A world-space triangle as a loader or a test hands it over.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -61,11 +61,21 @@ pub(crate) struct Packed {
     /// SMOOTH: `Geometry::shading` holds its vertex normals.
     /// TEXTURED: `Geometry::uvs` holds the texture coordinates its material's base-colour
     /// texture reads.
+    /// Above [`CONVEX_SHIFT`]: its convex object's tag plus one (0: none; see `convex`).
     pub flags: u32,
 }
 
 pub(crate) const SMOOTH: u32 = 2;
 pub(crate) const TEXTURED: u32 = 4;
+pub(crate) const CONVEX_SHIFT: u32 = 8;
+
+impl Packed {
+    /// The tag of the convex object it belongs to, or [`convex::NOT_CONVEX`].
+    #[inline(always)]
+    pub fn convex(&self) -> u32 {
+        (self.flags >> CONVEX_SHIFT).wrapping_sub(1)
+    }
+}
 
 /// Triangles reordered once to the BVH's primitive order, so traversal indexes them directly.
 pub struct Geometry {
@@ -81,6 +91,8 @@ pub struct Geometry {
     pub(crate) colors: Vec<[Vec3; 3]>,
     /// Texture coordinates per triangle; empty when no triangle is textured.
     pub(crate) uvs: Vec<[Vec2; 3]>,
+    /// How many objects `convex::tags` found convex.
+    pub(crate) convex_objects: usize,
 }
 
 impl Geometry {
@@ -126,6 +138,7 @@ impl Geometry {
             shading: Vec::new(),
             colors: Vec::new(),
             uvs: Vec::new(),
+            convex_objects: 0,
             tree,
         };
         for &i in &order {
@@ -172,6 +185,20 @@ impl Geometry {
                 g.uvs.push(uv.unwrap_or([Vec2::ZERO; 3]));
             }
         }
+        let objects: Vec<u32> = order.iter().map(|&i| input[i as usize].object).collect();
+        let soas: Vec<Soa> = g.triangles.iter().map(|t| t.tri).collect();
+        let tags = convex::tags(&soas, &objects);
+        for (t, &tag) in g.triangles.iter_mut().zip(&tags) {
+            // NOT_CONVEX + 1 wraps to 0; the tags fit above the shift (MAX_CONVEX).
+            t.flags |= tag.wrapping_add(1) << CONVEX_SHIFT;
+        }
+        g.tree.label(&tags);
+        g.convex_objects = tags
+            .iter()
+            .filter(|&&t| t != convex::NOT_CONVEX)
+            .map(|&t| t as usize + 1)
+            .max()
+            .unwrap_or(0);
         Ok(Some(g))
     }
 

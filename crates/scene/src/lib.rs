@@ -36,6 +36,7 @@
 mod bvh;
 mod bvh8;
 pub mod camera;
+mod convex;
 pub mod dielectric;
 pub mod differential;
 mod error;

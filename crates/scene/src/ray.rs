@@ -13,6 +13,10 @@ pub struct Ray {
     /// The triangle (internal BVH order) a spawned ray leaves, which no query of it tests
     /// ([`LEAVES_NONE`] for other rays): see [`crate::Hit::spawn_ray`].
     pub(crate) leaving: u32,
+    /// The convex object a spawned ray leaves through its front side, which it cannot meet
+    /// again (`convex::NOT_CONVEX` for other rays): its queries skip the BVH's subtrees that
+    /// hold it alone.
+    pub(crate) outside: u32,
 }
 
 /// [`Ray::leaving`] of a ray that leaves no triangle.
@@ -26,6 +30,7 @@ impl Ray {
             direction,
             t_max: f32::INFINITY,
             leaving: LEAVES_NONE,
+            outside: crate::convex::NOT_CONVEX,
         }
     }
 
@@ -36,6 +41,7 @@ impl Ray {
             direction,
             t_max,
             leaving: LEAVES_NONE,
+            outside: crate::convex::NOT_CONVEX,
         }
     }
 

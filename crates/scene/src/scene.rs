@@ -35,6 +35,8 @@ pub struct Hit {
     pub error: f32,
     /// The triangle's index in the scene's internal (BVH) order.
     pub(crate) triangle: u32,
+    /// The tag of the convex object the triangle belongs to (`convex::NOT_CONVEX`: none).
+    pub(crate) convex: u32,
 }
 
 impl Hit {
@@ -49,7 +51,19 @@ impl Hit {
     pub fn spawn_ray(&self, direction: Vec3) -> Ray {
         Ray {
             leaving: self.triangle,
+            outside: self.outside(direction),
             ..Ray::new(self.spawn(direction), direction)
+        }
+    }
+
+    /// The convex object a ray leaving in `direction` leaves through its front side: the
+    /// side [`Hit::spawn`] offsets the origin to, by the same test.
+    #[inline(always)]
+    fn outside(&self, direction: Vec3) -> u32 {
+        if direction.dot(self.geometric_normal) >= 0.0 {
+            self.convex
+        } else {
+            crate::convex::NOT_CONVEX
         }
     }
 
@@ -63,9 +77,16 @@ impl Hit {
             // Target on the surface itself: an empty segment, which nothing occludes.
             return Ray::segment(origin, Vec3::Y, 0.0);
         }
+        let direction = to / len;
+        // The offset's side is d's; the segment's own direction must leave on it too.
+        let outside = match self.outside(d) {
+            tag if self.outside(direction) == tag => tag,
+            _ => crate::convex::NOT_CONVEX,
+        };
         Ray {
             leaving: self.triangle,
-            ..Ray::segment(origin, to / len, len)
+            outside,
+            ..Ray::segment(origin, direction, len)
         }
     }
 
@@ -245,6 +266,12 @@ impl Scene {
         self.geometry.len()
     }
 
+    /// Number of objects found convex (see [`Hit::spawn_ray`]): rays leaving one through its
+    /// front side skip its triangles.
+    pub fn convex_objects(&self) -> usize {
+        self.geometry.convex_objects
+    }
+
     /// Number of zero-area triangles dropped.
     pub fn degenerate_triangles(&self) -> usize {
         self.degenerate
@@ -394,6 +421,7 @@ impl Scene {
             color,
             error: packed.error,
             triangle: id,
+            convex: packed.convex(),
         }
     }
 

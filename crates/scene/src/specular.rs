@@ -267,6 +267,7 @@ mod tests {
             color: Vec3::ONE,
             error: 0.0,
             triangle: 0,
+            convex: crate::convex::NOT_CONVEX,
         }
     }
 

@@ -18,7 +18,10 @@ fn test_scene(scale: f32, shift: Vec3) -> Scene {
     let at = |i: u32, j: u32| {
         let th = std::f32::consts::PI * i as f32 / stacks as f32;
         let ph = std::f32::consts::TAU * j as f32 / slices as f32;
-        Vec3::new(th.sin() * ph.cos(), th.cos(), th.sin() * ph.sin())
+        // The poles exactly (sin pi is not 0 in f32): their degenerate halves are dropped
+        // instead of left as slivers facing anywhere, which would make the ball not convex.
+        let s = if i == 0 || i == stacks { 0.0 } else { th.sin() };
+        Vec3::new(s * ph.cos(), th.cos(), s * ph.sin())
     };
     for i in 0..stacks {
         for j in 0..slices {
@@ -156,6 +159,8 @@ fn spawned_rays_never_hit_their_own_surface() {
         (1.0, Vec3::new(1000.0, -500.0, 250.0)),
     ] {
         let s = test_scene(scale, shift);
+        // The ball is convex: spawn_ray's rays out of it skip it, the offset-only ones do not.
+        assert_eq!(s.convex_objects(), 1, "scale {scale}");
         let c = Vec3::new(0.0, 0.55, 0.0) * scale + shift;
         let r = 0.5 * scale;
         let mut rng = Rng(7);
