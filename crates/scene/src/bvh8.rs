@@ -44,6 +44,9 @@ struct Node {
     objects: [u32; WIDTH],
 }
 
+// Four cache lines, as before the objects were added.
+const _: () = assert!(std::mem::size_of::<Node>() == 256);
+
 /// The tree: node 0 is the root.
 #[derive(Clone, Debug, Default)]
 pub struct Bvh8 {

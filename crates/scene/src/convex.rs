@@ -44,13 +44,21 @@ const LEAF: usize = 8;
 /// counts as not convex. A round object's triangles test a few dozen.
 const BUDGET: usize = 256;
 
+/// The largest object checked (about 250 MB of working memory); larger ones count as not
+/// convex.
+const MAX_TRIANGLES: usize = 1 << 22;
+
 /// The most convex objects tagged (tags fit in 24 bits); any beyond are treated as not convex.
 pub(crate) const MAX_CONVEX: u32 = (1 << 24) - 2;
 
 /// For each triangle, a tag of its object when that object is convex (see the module): 0, 1,
 /// ... in the order of the objects' ids; else [`NOT_CONVEX`]. `object[i]` is triangle `i`'s
 /// object.
-pub(crate) fn tags(triangles: &[Soa], object: &[u32]) -> Vec<u32> {
+pub(crate) fn tags<T: Sync>(
+    triangles: &[T],
+    soa: impl Fn(&T) -> &Soa + Sync + Copy,
+    object: &[u32],
+) -> Vec<u32> {
     let mut order: Vec<u32> = (0..triangles.len() as u32).collect();
     order.sort_unstable_by_key(|&i| object[i as usize]);
     let mut tags = vec![NOT_CONVEX; triangles.len()];
@@ -59,7 +67,7 @@ pub(crate) fn tags(triangles: &[Soa], object: &[u32]) -> Vec<u32> {
         .collect();
     let mut next = 0;
     for members in groups {
-        if next < MAX_CONVEX && is_convex(triangles, members) {
+        if next < MAX_CONVEX && is_convex(triangles, soa, members) {
             for &i in members {
                 tags[i as usize] = next;
             }
@@ -79,14 +87,45 @@ pub(crate) fn tags(triangles: &[Soa], object: &[u32]) -> Vec<u32> {
 /// that is a small cap of directions, a few dozen vertices; a triangle whose cap holds more
 /// than [`BUDGET`] makes the object count as not convex (a long thin one, say: a cautious
 /// answer, never a wrong one).
-fn is_convex(triangles: &[Soa], members: &[u32]) -> bool {
-    let corners = |i: u32| [0, 1, 2].map(|k| triangles[i as usize].vertex(k).as_dvec3());
+fn is_convex<T: Sync>(
+    triangles: &[T],
+    soa: impl Fn(&T) -> &Soa + Sync + Copy,
+    members: &[u32],
+) -> bool {
+    if members.len() > MAX_TRIANGLES {
+        return false;
+    }
+    let tri = |i: u32| soa(&triangles[i as usize]);
+    let corners = |i: u32| [0, 1, 2].map(|k| tri(i).vertex(k).as_dvec3());
+    // The box's centre: on a round object, the centre (the vertices' centroid is pulled
+    // towards where they are dense, which widens every cap).
+    let (lo, hi) = members
+        .iter()
+        .flat_map(|&i| corners(i))
+        .fold((DVec3::INFINITY, DVec3::NEG_INFINITY), |(lo, hi), v| {
+            (lo.min(v), hi.max(v))
+        });
+    let c = (lo + hi) / 2.0;
+    let r = members
+        .iter()
+        .flat_map(|&i| corners(i))
+        .map(|v| (v - c).length())
+        .fold(0.0, f64::max);
+    if !(r > 0.0 && r.is_finite()) {
+        return false;
+    }
+    // Every plane above the centre, first: most objects that are not convex fail here, before
+    // anything is allocated for them.
+    let above = |i: u32| tri(i).extra().as_dvec3().dot(corners(i)[0] - c) > 0.0;
+    if !members.par_iter().all(|&i| above(i)) {
+        return false;
+    }
     // Each vertex once (sorted by its bits, an order that only groups equal ones).
     let mut bits: Vec<u128> = members
         .iter()
         .flat_map(|&i| {
             (0..3).map(move |k| {
-                let v = triangles[i as usize].vertex(k);
+                let v = tri(i).vertex(k);
                 let b = |x: f32| (x + 0.0).to_bits() as u128;
                 b(v.x) << 64 | b(v.y) << 32 | b(v.z)
             })
@@ -101,21 +140,7 @@ fn is_convex(triangles: &[Soa], members: &[u32]) -> bool {
             DVec3::new(f(64), f(32), f(0))
         })
         .collect();
-    // The box's centre: on a round object, the centre (the vertices' centroid is pulled
-    // towards where they are dense, which widens every cap).
-    let (lo, hi) = vertices
-        .iter()
-        .fold((DVec3::INFINITY, DVec3::NEG_INFINITY), |(lo, hi), &v| {
-            (lo.min(v), hi.max(v))
-        });
-    let c = (lo + hi) / 2.0;
-    let r = vertices
-        .iter()
-        .map(|&v| (v - c).length())
-        .fold(0.0, f64::max);
-    if !(r > 0.0 && r.is_finite()) {
-        return false;
-    }
+    drop(bits);
     let mut points: Vec<(DVec3, DVec3)> = vertices
         .iter()
         .map(|&v| ((v - c).normalize_or(DVec3::Z), v))
@@ -123,7 +148,7 @@ fn is_convex(triangles: &[Soa], members: &[u32]) -> bool {
     let mut tree = Directions { nodes: Vec::new() };
     tree.split(&mut points, 0);
     members.par_iter().all(|&i| {
-        let t = &triangles[i as usize];
+        let t = tri(i);
         let v = corners(i);
         let m = v.iter().fold(0.0f64, |m, p| m.max(p.abs().max_element()));
         let face = Face {
@@ -319,16 +344,20 @@ mod tests {
         ] {
             let s = sphere(c, r, 48, 96, false);
             let ids = vec![7; s.len()];
-            assert!(tags(&s, &ids).iter().all(|&t| t == 0), "{c} {r}");
+            assert!(tags(&s, |t| t, &ids).iter().all(|&t| t == 0), "{c} {r}");
             let inside_out = sphere(c, r, 48, 96, true);
-            assert!(tags(&inside_out, &ids).iter().all(|&t| t == NOT_CONVEX));
+            assert!(
+                tags(&inside_out, |t| t, &ids)
+                    .iter()
+                    .all(|&t| t == NOT_CONVEX)
+            );
             // One vertex pushed in by a fraction of a percent of the radius: a dent.
             let mut dented = s.clone();
             let k = dented.len() / 3;
             let mut v = [0, 1, 2].map(|i| Vec3::from(dented[k].vertex(i)));
             v[0] = c + (v[0] - c) * 0.995;
             dented[k] = soa(v);
-            assert!(tags(&dented, &ids).iter().all(|&t| t == NOT_CONVEX));
+            assert!(tags(&dented, |t| t, &ids).iter().all(|&t| t == NOT_CONVEX));
         }
     }
 
@@ -392,13 +421,13 @@ mod tests {
         let mut ids = vec![1; n_ball];
         ids.extend([2; 12]);
         ids.extend([3, 3, 5, 5]);
-        let t = tags(&tris, &ids);
+        let t = tags(&tris, |t| t, &ids);
         assert!(t[..n_ball].iter().all(|&x| x == 0));
         assert!(t[n_ball..n_ball + 12].iter().all(|&x| x == 1));
         assert!(t[n_ball + 12..].iter().all(|&x| x == NOT_CONVEX));
         // The ball and the box as one object: each lies above planes of the other.
         let one = vec![1; n_ball + 12];
-        let t = tags(&tris[..n_ball + 12], &one);
+        let t = tags(&tris[..n_ball + 12], |t| t, &one);
         assert!(t.iter().all(|&x| x == NOT_CONVEX));
     }
 
@@ -432,7 +461,7 @@ mod tests {
                         .all(|k| face.height(s[j as usize].vertex(k).as_dvec3()) <= face.tolerance)
                 })
             });
-            let pruned = is_convex(&s, &members);
+            let pruned = is_convex(&s, |t| t, &members);
             assert!(!pruned || plain, "case {case}");
             assert_eq!(
                 pruned, plain,

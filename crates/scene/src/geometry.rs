@@ -186,8 +186,7 @@ impl Geometry {
             }
         }
         let objects: Vec<u32> = order.iter().map(|&i| input[i as usize].object).collect();
-        let soas: Vec<Soa> = g.triangles.iter().map(|t| t.tri).collect();
-        let tags = convex::tags(&soas, &objects);
+        let tags = convex::tags(&g.triangles, |t| &t.tri, &objects);
         for (t, &tag) in g.triangles.iter_mut().zip(&tags) {
             // NOT_CONVEX + 1 wraps to 0; the tags fit above the shift (MAX_CONVEX).
             t.flags |= tag.wrapping_add(1) << CONVEX_SHIFT;
