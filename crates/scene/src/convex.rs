@@ -65,10 +65,16 @@ pub(crate) fn tags<T: Sync>(
     let groups: Vec<&[u32]> = order
         .chunk_by(|&a, &b| object[a as usize] == object[b as usize])
         .collect();
+    // In parallel over the objects too (a scene of 10k mirror tiles has 10k small ones); the
+    // tags are then given in the objects' order.
+    let convex: Vec<bool> = groups
+        .par_iter()
+        .map(|members| is_convex(triangles, soa, members))
+        .collect();
     let mut next = 0;
-    for members in groups {
-        if next < MAX_CONVEX && is_convex(triangles, soa, members) {
-            for &i in members {
+    for (members, convex) in groups.iter().zip(convex) {
+        if convex && next < MAX_CONVEX {
+            for &i in members.iter() {
                 tags[i as usize] = next;
             }
             next += 1;
