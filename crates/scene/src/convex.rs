@@ -162,10 +162,8 @@ fn is_convex<T: Sync>(
             v0: v[0],
             tolerance: TOLERANCE_ULPS * f32::EPSILON as f64 * m,
         };
+        // Positive: the very test `above` passed.
         let d = face.n.dot(face.v0 - c);
-        if d <= 0.0 {
-            return false;
-        }
         // |v - v0|_1 <= sqrt 3 |v - v0| <= 2 sqrt 3 r; 1e-9 covers the rounding of u and r.
         let floor = (d + face.tolerance - SLOPE * 3.5 * r) / r - 1e-9;
         if floor <= 0.0 {
@@ -308,36 +306,28 @@ mod tests {
         Soa::new(p[0].into(), p[1].into(), p[2].into(), n)
     }
 
-    /// An icosphere-like UV sphere of `rings` x `segments` quads (two triangles each),
-    /// counter-clockwise seen from outside, centre `c`, radius `r`.
-    fn sphere(c: Vec3, r: f32, rings: u32, segments: u32, inward: bool) -> Vec<Soa> {
-        let at = |i: u32, j: u32| {
-            let theta = std::f32::consts::PI * i as f32 / rings as f32;
-            let phi = std::f32::consts::TAU * j as f32 / segments as f32;
-            // The poles exactly, so that their triangles' degenerate halves are dropped.
-            let sin = if i == 0 || i == rings {
-                0.0
-            } else {
-                theta.sin()
-            };
-            c + r * Vec3::new(sin * phi.cos(), theta.cos(), sin * phi.sin())
-        };
-        let mut out = Vec::new();
-        for i in 0..rings {
-            for j in 0..segments {
-                let (a, b, cc, d) = (at(i, j), at(i + 1, j), at(i + 1, j + 1), at(i, j + 1));
-                for mut t in [[a, d, cc], [a, cc, b]] {
-                    if t[0] == t[1] || t[1] == t[2] || t[2] == t[0] {
-                        continue;
-                    }
-                    if inward {
-                        t.swap(1, 2);
-                    }
-                    out.push(soa(t));
-                }
-            }
+    /// A triangle as the scene holds it: the face normal turned to its vertex normals' side.
+    /// (Positions and normals, not test-kit's `TriangleDesc`: test-kit links its own copy of
+    /// this crate.)
+    fn held(p: [Vec3; 3], normals: Option<[Vec3; 3]>, inward: bool) -> Soa {
+        let mut n = (p[1] - p[0]).cross(p[2] - p[0]).normalize();
+        if normals.is_some_and(|v| n.dot(v[0] + v[1] + v[2]) < 0.0) {
+            n = -n;
         }
-        out
+        Soa::new(
+            p[0].into(),
+            p[1].into(),
+            p[2].into(),
+            if inward { -n } else { n },
+        )
+    }
+
+    /// test-kit's UV sphere of `rings` x `segments`, facing out (or in).
+    fn sphere(c: Vec3, r: f32, rings: u32, segments: u32, inward: bool) -> Vec<Soa> {
+        test_kit::scenes::smooth_sphere(c, r, rings, segments, 0, 0)
+            .iter()
+            .map(|t| held(t.positions, t.normals, inward))
+            .collect()
     }
 
     #[test]
@@ -367,27 +357,11 @@ mod tests {
         }
     }
 
-    /// A closed box, counter-clockwise seen from outside.
+    /// test-kit's closed box, facing out.
     fn cuboid(lo: Vec3, hi: Vec3) -> Vec<Soa> {
-        let p = |i: usize| {
-            Vec3::new(
-                if i & 1 == 0 { lo.x } else { hi.x },
-                if i & 2 == 0 { lo.y } else { hi.y },
-                if i & 4 == 0 { lo.z } else { hi.z },
-            )
-        };
-        let quads = [
-            [0, 2, 3, 1],
-            [4, 5, 7, 6],
-            [0, 1, 5, 4],
-            [2, 6, 7, 3],
-            [0, 4, 6, 2],
-            [1, 3, 7, 5],
-        ];
-        quads
+        test_kit::scenes::cuboid(lo, hi, 0, 0)
             .iter()
-            .flat_map(|q| [[q[0], q[1], q[2]], [q[0], q[2], q[3]]])
-            .map(|t| soa(t.map(p)))
+            .map(|t| held(t.positions, t.normals, false))
             .collect()
     }
 

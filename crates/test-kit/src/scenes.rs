@@ -70,7 +70,10 @@ pub fn smooth_sphere(
             std::f32::consts::PI * i as f32 / rings as f32,
             std::f32::consts::TAU * j as f32 / segments as f32,
         );
-        Vec3::new(t.sin() * p.cos(), t.cos(), t.sin() * p.sin())
+        // The poles exactly (sin pi is not 0 in f32): their degenerate triangles are dropped
+        // below instead of kept as slivers facing anywhere.
+        let s = if i == 0 || i == rings { 0.0 } else { t.sin() };
+        Vec3::new(s * p.cos(), t.cos(), s * p.sin())
     };
     let mut tris = Vec::new();
     for i in 0..rings {
