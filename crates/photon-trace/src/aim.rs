@@ -36,7 +36,13 @@ pub struct Aim {
     grid: Option<ConeGrid>,
     /// A projection map mixed in with weight [`MAP_FRACTION`].
     map: Option<ProjectionMap>,
+    /// With a map: the weight of a direction drawn from it, by the number of cones holding
+    /// it (up to [`MAP_WEIGHTS`]), computed once as [`Aim::map_weight`] computes the others.
+    map_weights: Vec<f64>,
 }
+
+/// The cone counts whose map weights [`Aim::with_map`] tabulates.
+const MAP_WEIGHTS: usize = 64;
 
 /// Fraction of the photons drawn from the projection map when there is one; the rest come from
 /// the cones, which keeps the density positive wherever the map might have missed an object.
@@ -88,6 +94,7 @@ impl Aim {
             cumulative,
             grid,
             map: None,
+            map_weights: Vec::new(),
         }
     }
 
@@ -103,6 +110,12 @@ impl Aim {
     /// would not help). Returns whether it was kept.
     pub fn with_map(&mut self, map: Option<ProjectionMap>) -> bool {
         self.map = map.filter(|m| m.solid_angle() < 0.7 * self.total_solid_angle());
+        self.map_weights = match &self.map {
+            Some(m) => (0..=self.cones.len().min(MAP_WEIGHTS))
+                .map(|n| Self::map_weight(m, n, self.total_solid_angle()))
+                .collect(),
+            None => Vec::new(),
+        };
         self.map.is_some()
     }
 
@@ -121,7 +134,11 @@ impl Aim {
 
     /// How many cones hold the direction, not counting cone `skip` (pass `usize::MAX` to
     /// count them all).
+    #[inline]
     fn holding(&self, wd: DVec3, skip: usize) -> usize {
+        if let [cone] = self.cones.as_slice() {
+            return (skip != 0 && cone.contains(wd)) as usize;
+        }
         match &self.grid {
             Some(g) => g
                 .candidates(wd)
@@ -203,16 +220,26 @@ impl Aim {
             return Some(self.cones_at(u, v, total));
         };
         let f = MAP_FRACTION as f64;
-        let (w, density) = if u < f {
+        if u < f {
             // The map's cell is marked: its density is the map's constant.
             let (w, _) = map.sample_at(u / f, v);
-            let cones = self.holding(w.as_dvec3(), usize::MAX) as f64 / total;
-            (w, f * map.marked_density() + (1.0 - f) * cones)
-        } else {
-            let (w, inv) = self.cones_at(((u - f) / (1.0 - f)).min(ONE_BELOW), v, total);
-            (w, f * map.density(map.cell_of(w)) + (1.0 - f) / inv)
-        };
+            let n = self.holding(w.as_dvec3(), usize::MAX);
+            let weight = match self.map_weights.get(n) {
+                Some(&weight) => weight,
+                None => Self::map_weight(map, n, total),
+            };
+            return Some((w, weight));
+        }
+        let (w, inv) = self.cones_at(((u - f) / (1.0 - f)).min(ONE_BELOW), v, total);
+        let density = f * map.density(map.cell_of(w)) + (1.0 - f) / inv;
         Some((w, 1.0 / density))
+    }
+
+    /// The weight (inverse density) of a direction in a marked cell of `map` that `n` cones
+    /// hold, `total` their solid angle.
+    fn map_weight(map: &ProjectionMap, n: usize, total: f64) -> f64 {
+        let f = MAP_FRACTION as f64;
+        1.0 / (f * map.marked_density() + (1.0 - f) * (n as f64 / total))
     }
 
     /// Asks for the memory [`Aim::sample_at`] reads at random for the point `bits` of the

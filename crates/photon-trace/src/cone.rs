@@ -139,27 +139,61 @@ impl Cone {
     pub fn sample_square(&self, a: f64, b: f64) -> Vec3 {
         use std::f64::consts::FRAC_PI_4;
         let (x, y) = (2.0 * a - 1.0, 2.0 * b - 1.0);
-        // (r, phi) with the disc point r (cos phi, sin phi); r may be negative.
-        let (r, phi) = if x == 0.0 && y == 0.0 {
-            (0.0, 0.0)
+        // The disc point r (cos phi, sin phi), r possibly negative: phi = psi near the x
+        // axis, pi / 2 - psi near the y axis, with |psi| <= pi / 4.
+        let (r, (sp, cp)) = if x == 0.0 && y == 0.0 {
+            (0.0, (0.0, 1.0))
         } else if x.abs() > y.abs() {
-            (x, FRAC_PI_4 * (y / x))
+            (x, sin_cos_quarter(FRAC_PI_4 * (y / x)))
         } else {
-            (y, 2.0 * FRAC_PI_4 - FRAC_PI_4 * (x / y))
+            let (s, c) = sin_cos_quarter(FRAC_PI_4 * (x / y));
+            (y, (c, s))
         };
         let s = (r * r).min(1.0) * self.one_minus_cos;
         let cos_t = 1.0 - s;
         // sin(theta) from s (2 - s) keeps narrow cones exact; the sign of r carries over.
         let sin_t = (s * (2.0 - s)).max(0.0).sqrt().copysign(r);
-        // The angle's sine and cosine in f32 (the direction is f32 in the end; libm's f64
-        // sincos was a sixth of the emission's time).
-        let (sp, cp) = (phi as f32).sin_cos();
-        let (sp, cp) = (sp as f64, cp as f64);
         let [t, b, n] = self.frame;
         (t.as_dvec3() * (sin_t * cp) + b.as_dvec3() * (sin_t * sp) + n.as_dvec3() * cos_t)
             .as_vec3()
             .normalize()
     }
+}
+
+/// The sine and cosine of `psi` in [-pi / 4, pi / 4], from their Taylor series to psi^13 / 13!
+/// and psi^14 / 14! (the first terms left out are below 1e-13, far below the f32 direction's
+/// rounding). libm's `sincosf`, which this replaces, was a seventh of the emission's time on
+/// `sphere`.
+#[inline]
+fn sin_cos_quarter(psi: f64) -> (f64, f64) {
+    // 1 / n! for the terms, as constants: Horner's rule then multiplies only.
+    const S: [f64; 6] = [
+        1.0 / 6.0,
+        1.0 / 120.0,
+        1.0 / 5040.0,
+        1.0 / 362_880.0,
+        1.0 / 39_916_800.0,
+        1.0 / 6_227_020_800.0,
+    ];
+    const C: [f64; 7] = [
+        1.0 / 2.0,
+        1.0 / 24.0,
+        1.0 / 720.0,
+        1.0 / 40_320.0,
+        1.0 / 3_628_800.0,
+        1.0 / 479_001_600.0,
+        1.0 / 87_178_291_200.0,
+    ];
+    let p2 = psi * psi;
+    let mut s = S[5];
+    for &k in S[..5].iter().rev() {
+        s = k - p2 * s;
+    }
+    let mut c = C[6];
+    for &k in C[..6].iter().rev() {
+        c = k - p2 * c;
+    }
+    (psi * (1.0 - p2 * s), 1.0 - p2 * c)
 }
 
 /// What emission aims at: an object's bounding sphere and bounding box.
@@ -188,6 +222,25 @@ mod tests {
     use super::*;
     use crate::rng::PhotonRng;
     use std::f64::consts::PI;
+
+    #[test]
+    fn quarter_sine_and_cosine_match_libm() {
+        let n = 100_000;
+        for i in 0..=n {
+            let psi = (i as f64 / n as f64 * 2.0 - 1.0) * std::f64::consts::FRAC_PI_4;
+            let (s, c) = sin_cos_quarter(psi);
+            assert!(
+                (s - psi.sin()).abs() < 1e-13,
+                "sin {psi}: {s} vs {}",
+                psi.sin()
+            );
+            assert!(
+                (c - psi.cos()).abs() < 1e-13,
+                "cos {psi}: {c} vs {}",
+                psi.cos()
+            );
+        }
+    }
 
     #[test]
     fn narrow_cone_solid_angle_is_accurate() {

@@ -27,6 +27,15 @@ pub struct ProjectionMap {
     marked_row: Vec<u32>,
     /// The density of [`ProjectionMap::sample`] inside a marked cell, `1 / solid_angle`.
     marked_density: f64,
+    /// The cosine and sine of each column's first angle, `2 pi c / cols`.
+    columns: Vec<(f64, f64)>,
+    /// A column's width in angle, `2 pi / cols`.
+    column_width: f64,
+    /// Per row: where its marked cells start in `marked`, their number and its inverse (0 for
+    /// none), as [`ProjectionMap::sample_at`] uses them.
+    row_shares: Vec<[f64; 3]>,
+    /// A row's height in z, `2 / rows`.
+    row_height: f64,
 }
 
 /// Rays cast per cell while building (a fixed 2 x 2 stratified pattern: no randomness, so every
@@ -73,10 +82,17 @@ impl ProjectionMap {
         if marked.is_empty() {
             return None;
         }
-        let row_start = (0..=rows)
+        let row_start: Vec<u32> = (0..=rows)
             .map(|r| marked.partition_point(|&c| c < r * cols) as u32)
             .collect();
         let marked_row = marked.iter().map(|&c| c / cols).collect();
+        let row_shares = row_start
+            .windows(2)
+            .map(|w: &[u32]| {
+                let n = (w[1] - w[0]) as f64;
+                [w[0] as f64, n, if n > 0.0 { 1.0 / n } else { 0.0 }]
+            })
+            .collect();
         let mut map = ProjectionMap {
             rows,
             cols,
@@ -85,6 +101,15 @@ impl ProjectionMap {
             row_start,
             marked_row,
             marked_density: 0.0,
+            columns: (0..cols)
+                .map(|c| {
+                    let (sin, cos) = (std::f64::consts::TAU * c as f64 / cols as f64).sin_cos();
+                    (cos, sin)
+                })
+                .collect(),
+            column_width: std::f64::consts::TAU / cols as f64,
+            row_shares,
+            row_height: 2.0 / rows as f64,
         };
         map.marked_density = 1.0 / map.solid_angle();
         Some(map)
@@ -174,23 +199,42 @@ impl ProjectionMap {
         let m = self.marked.len();
         let t = v * m as f64;
         let row = self.marked_row[(t as usize).min(m - 1)];
-        let (a, b) = (
-            self.row_start[row as usize] as f64,
-            self.row_start[row as usize + 1] as f64,
-        );
-        let height = ((t - a) / (b - a)).clamp(0.0, 1.0);
-        let s = u * (b - a);
-        let j = (s as usize).min((b - a) as usize - 1);
+        let [a, n, per] = self.row_shares[row as usize];
+        let height = ((t - a) * per).clamp(0.0, 1.0);
+        let s = u * n;
+        let j = (s as usize).min(n as usize - 1);
         let cell = self.marked[a as usize + j];
         let across = (s - j as f64).clamp(0.0, 1.0);
         let c = cell - row * self.cols;
-        let z = 1.0 - 2.0 * (row as f64 + height) / self.rows as f64;
-        // The angle in f64 (exact to well below a cell), its sine and cosine in f32: the
-        // direction is f32 anyway.
-        let phi = (std::f64::consts::TAU * (c as f64 + across) / self.cols as f64) as f32;
-        let sin = (1.0 - z * z).max(0.0).sqrt() as f32;
-        let (sp, cp) = phi.sin_cos();
-        (Vec3::new(sin * cp, sin * sp, z as f32).normalize(), cell)
+        let z = 1.0 - (row as f64 + height) * self.row_height;
+        let sin = (1.0 - z * z).max(0.0).sqrt();
+        let (cp, sp) = self.angle(c, across);
+        // A unit vector to f64 rounding: in f32 it is as close to unit as `normalize` would
+        // make it, and a division and a square root shorter.
+        (
+            Vec3::new((sin * cp) as f32, (sin * sp) as f32, z as f32),
+            cell,
+        )
+    }
+
+    /// The cosine and sine of the angle `across` (in [0, 1]) of the way over column `c`: the
+    /// column's first angle (tabulated) turned by the rest, `d` at most a column's width
+    /// (2 pi / cols), whose sine and cosine are their Taylor series to d^7 / 7! and d^8 / 8!
+    /// (the first term left out is below 1e-22 for photon-trace's 512 columns, 3e-15 for 64).
+    /// libm's `sincosf` of the angle in f32, which this replaces, was about a seventh of the
+    /// emission's time on `ring`.
+    #[inline]
+    fn angle(&self, c: u32, across: f64) -> (f64, f64) {
+        // Horner's rule with the coefficients as constants: divisions would each cost more
+        // than the rest.
+        const S: [f64; 3] = [1.0 / 6.0, 1.0 / 120.0, 1.0 / 5040.0];
+        const C: [f64; 4] = [1.0 / 2.0, 1.0 / 24.0, 1.0 / 720.0, 1.0 / 40320.0];
+        let (c0, s0) = self.columns[c as usize];
+        let d = across * self.column_width;
+        let d2 = d * d;
+        let sin_d = d * (1.0 - d2 * (S[0] - d2 * (S[1] - d2 * S[2])));
+        let cos_d = 1.0 - d2 * (C[0] - d2 * (C[1] - d2 * (C[2] - d2 * C[3])));
+        (c0 * cos_d - s0 * sin_d, s0 * cos_d + c0 * sin_d)
     }
 }
 
@@ -250,6 +294,22 @@ fn column_angle(cols: u32, col: u32, v: f32) -> f32 {
 mod tests {
     use super::*;
     use crate::rng::PhotonRng;
+
+    #[test]
+    fn column_angles_match_libm() {
+        for cols in [64, 512, 1024] {
+            let map = ProjectionMap::build(8, cols, |d| d.z.abs() < 0.5).unwrap();
+            for c in 0..cols {
+                for k in 0..=16 {
+                    let across = k as f64 / 16.0;
+                    let phi = std::f64::consts::TAU * (c as f64 + across) / cols as f64;
+                    let (cp, sp) = map.angle(c, across);
+                    assert!((cp - phi.cos()).abs() < 1e-14, "{cols} {c} {across}");
+                    assert!((sp - phi.sin()).abs() < 1e-14, "{cols} {c} {across}");
+                }
+            }
+        }
+    }
 
     #[test]
     fn probes_are_cell_direction_to_the_bit() {
