@@ -125,21 +125,27 @@ fn traced<const MIRRORS: bool>(
     let mut specular_bounces = 0u32;
     for _ in 0..MAX_BOUNCES {
         on_ray(&ray);
-        let hit = match buffer.take().and_then(|b| scene.intersect_through(b, &ray)) {
-            Some(hit) => hit,
-            None => scene.intersect_uncoloured(&ray),
-        };
-        let Some(hit) = hit else {
+        let Some(hit) = scene.intersect_from(buffer.take(), &ray) else {
             return Fate::Escaped;
         };
         // Beer's law over the distance travelled inside the current medium, per channel.
         power *= specular::transmittance(&media, hit.t);
         let d = ray.direction;
         let material = scene.material(&hit);
-        let scattering = match material {
-            &Material::Mirror { reflectance } if MIRRORS => {
-                Some(Scattering::Mirror(specular::mirror(reflectance, &hit, d)))
+        if MIRRORS && let &Material::Mirror { reflectance } = material {
+            // Reflected here, not through a `Scattering`: the enum went through the stack and
+            // was read back with wider loads than wrote it (a stalled store forward, 6% of
+            // this function's samples on `ring`).
+            let b = specular::mirror(reflectance, &hit, d);
+            power *= b.weight;
+            if !roulette(&mut power, emitted_max, rng) {
+                return Fate::Absorbed;
             }
+            specular_bounces += 1;
+            ray = hit.spawn_ray(b.direction);
+            continue;
+        }
+        let scattering = match material {
             m if MIRRORS && !m.is_specular() => None,
             m => specular::scatter(m, &hit, d, &media),
         };

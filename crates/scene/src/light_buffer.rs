@@ -307,7 +307,7 @@ impl LightBuffer {
 
     /// Closest hit of `ray` (leaving [`LightBuffer::origin`]) as [`bvh::closest_uv`] gives it;
     /// None when its direction is outside the grid.
-    #[inline]
+    #[inline(always)]
     #[allow(clippy::type_complexity)]
     pub(crate) fn closest(
         &self,

@@ -297,6 +297,22 @@ impl Scene {
         Some(self.hit_record(id, t, b, false))
     }
 
+    /// [`Scene::intersect_uncoloured`], through `buffer` where it has one and covers the ray
+    /// (see [`Scene::intersect_through`]): the photon tracer's query. The two ways meet before
+    /// the hit record is made, so that it is made once, in registers: made on each way and
+    /// merged, it went through the stack and was read back with wider loads than wrote it (a
+    /// stalled store forward, 6% of the tracer's samples on `ring`).
+    #[inline(always)]
+    pub fn intersect_from(&self, buffer: Option<&LightBuffer>, ray: &Ray) -> Option<Hit> {
+        let g = &self.geometry;
+        let found = match buffer.and_then(|b| self.closest_through(b, ray)) {
+            Some(found) => found,
+            None => bvh::closest_uv(&g.tree, &g.triangles, g.scale, ray),
+        };
+        let (id, t, b) = found?;
+        Some(self.hit_record(id, t, b, false))
+    }
+
     /// The light buffer of a light at `position` for the directions of the cone around `axis`
     /// of half-angle cosine `cos_half_angle` (see [`LightBuffer`]): one grid facing the cone,
     /// or a cube's faces for a cone wider than [`crate::light_buffer::MIN_COS`]. None for a

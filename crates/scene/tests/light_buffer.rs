@@ -12,10 +12,19 @@ fn sphere_scene() -> Scene {
     glass_sphere_on_floor(32, 64, point_light(LIGHT, 1.0))
 }
 
-/// The first hit as the tracer finds it: through the buffer where it covers the ray.
+/// The first hit as the tracer finds it (`Scene::intersect_from`): through the buffer where
+/// it covers the ray, which must be what the buffer's and the BVH's own queries give.
 fn through(s: &Scene, b: &LightBuffer, ray: &Ray) -> Option<Hit> {
-    s.intersect_through(b, ray)
-        .unwrap_or_else(|| s.intersect_uncoloured(ray))
+    let hit = s.intersect_from(Some(b), ray);
+    let apart = s
+        .intersect_through(b, ray)
+        .unwrap_or_else(|| s.intersect_uncoloured(ray));
+    assert!(same(hit, apart), "{ray:?}");
+    assert!(same(
+        s.intersect_from(None, ray),
+        s.intersect_uncoloured(ray)
+    ));
+    hit
 }
 
 fn same(a: Option<Hit>, b: Option<Hit>) -> bool {
