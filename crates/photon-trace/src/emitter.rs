@@ -150,16 +150,6 @@ impl Emitter {
                         LightKind::Point => towards,
                     }
                 };
-                if aiming == Aiming::Projected && n > 0 {
-                    let map = ProjectionMap::build(MAP_ROWS, 2 * MAP_ROWS, |d| {
-                        aim.contains(d)
-                            && light.radiant_intensity(d).max_element() > 0.0
-                            && scene
-                                .material_seen(&Ray::new(light.position, d))
-                                .is_some_and(Material::is_specular)
-                    });
-                    aim.with_map(map);
-                }
                 let triangles = scene.triangle_count();
                 let worth = n >= BUFFER_MIN_PHOTONS
                     && n >= BUFFER_PHOTONS_PER_TRIANGLE * triangles as u64
@@ -167,6 +157,17 @@ impl Emitter {
                 let buffer = bounding_cone(aim.cones())
                     .filter(|_| worth)
                     .and_then(|(axis, cos)| scene.light_buffer(light.position, axis, cos));
+                if aiming == Aiming::Projected && n > 0 {
+                    // The map's probes leave the light too: through its buffer, the same hits.
+                    let map = ProjectionMap::build(MAP_ROWS, 2 * MAP_ROWS, |d| {
+                        aim.contains(d)
+                            && light.radiant_intensity(d).max_element() > 0.0
+                            && scene
+                                .material_seen_from(buffer.as_ref(), &Ray::new(light.position, d))
+                                .is_some_and(Material::is_specular)
+                    });
+                    aim.with_map(map);
+                }
                 LightPlan {
                     light: i,
                     name: light.name.clone(),

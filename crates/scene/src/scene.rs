@@ -378,8 +378,19 @@ impl Scene {
     /// what a probe of what the light sees needs.
     #[inline]
     pub fn material_seen(&self, ray: &Ray) -> Option<&Material> {
+        self.material_seen_from(None, ray)
+    }
+
+    /// [`Scene::material_seen`] through `buffer` where it has one and covers the ray (the
+    /// same hit: see [`Scene::intersect_through`]).
+    #[inline]
+    pub fn material_seen_from(&self, buffer: Option<&LightBuffer>, ray: &Ray) -> Option<&Material> {
         let g = &self.geometry;
-        let (id, _) = bvh::closest(&g.tree, &g.triangles, g.scale, ray)?;
+        let found = match buffer.and_then(|b| self.closest_through(b, ray)) {
+            Some(found) => found.map(|(id, t, _)| (id, t)),
+            None => bvh::closest(&g.tree, &g.triangles, g.scale, ray),
+        };
+        let (id, _) = found?;
         Some(&self.materials[g.triangles[id as usize].material as usize])
     }
 
