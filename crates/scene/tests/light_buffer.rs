@@ -24,6 +24,11 @@ fn through(s: &Scene, b: &LightBuffer, ray: &Ray) -> Option<Hit> {
         s.intersect_from(None, ray),
         s.intersect_uncoloured(ray)
     ));
+    // The projection map's probes: the material of the same hit.
+    assert_eq!(
+        s.material_seen_from(Some(b), ray).map(|m| m as *const _),
+        s.material_seen(ray).map(|m| m as *const _)
+    );
     hit
 }
 
