@@ -23,28 +23,56 @@ struct Tables {
     sin_phi: [f32; 256],
 }
 
-/// The cells' edges, rounded to f32 (rounding keeps their order).
+/// The cells' edges, rounded to f32 (rounding keeps their order), and where to start
+/// counting them from a bucket of the value compared with them.
 struct Edges {
-    /// cos(k pi / 256) for k = 1 to 255 at index k, decreasing; +infinity at index 0.
-    cos_theta: [f32; 256],
+    /// cos(k pi / 256) for k = 1 to 255 at index k, decreasing; +infinity at index 0,
+    /// -infinity at 256.
+    cos_theta: [f32; 257],
     /// tan(j pi / 128) for j = 0 to 32 (0 to 1: the edges of an octant of phi), increasing;
     /// +infinity beyond.
     tan_phi: [f32; 64],
+    /// Per bucket of z (`THETA_BUCKETS` over [-1, 1], from z = 1 down): the edges of
+    /// `cos_theta` above the bucket (a count no z in it is below).
+    theta_start: [u8; THETA_BUCKETS],
+    /// Per bucket of r (`PHI_BUCKETS` over [0, 1]): the edges of `tan_phi` (past the first)
+    /// below the bucket.
+    phi_start: [u8; PHI_BUCKETS],
 }
+
+/// Buckets of z: 2 / 1024 wide, so that no bucket holds more than two theta edges but those
+/// within 4.6 degrees of the poles (the edges are pi / 256 apart in theta).
+const THETA_BUCKETS: usize = 1024;
+/// Buckets of r: 1 / 256 wide, under the tangents' least spacing (pi / 128).
+const PHI_BUCKETS: usize = 256;
 
 static EDGES: LazyLock<Edges> = LazyLock::new(|| {
     let mut e = Edges {
-        cos_theta: [f32::INFINITY; 256],
+        cos_theta: [f32::INFINITY; 257],
         tan_phi: [f32::INFINITY; 64],
+        theta_start: [0; THETA_BUCKETS],
+        phi_start: [0; PHI_BUCKETS],
     };
     for k in 1..256 {
         e.cos_theta[k] = (k as f64 * std::f64::consts::PI / 256.0).cos() as f32;
     }
+    e.cos_theta[256] = f32::NEG_INFINITY;
     for j in 0..=32 {
         e.tan_phi[j] = (j as f64 * std::f64::consts::PI / 128.0).tan() as f32;
     }
     // Exact ends: tan(pi / 4) in f64 is 0.9999999999999999.
     e.tan_phi[32] = 1.0;
+    // The starts are counted at the bucket's end widened by 1e-6, far more than the rounding
+    // of the bucket's index (below 1e-7 in z or r), so no value in a bucket is past its
+    // start's edges: counting on from there finds the binary search's count.
+    for (b, start) in e.theta_start.iter_mut().enumerate() {
+        let top = 1.0 - b as f64 * 2.0 / THETA_BUCKETS as f64 + 1e-6;
+        *start = (1..256).filter(|&k| e.cos_theta[k] as f64 >= top).count() as u8;
+    }
+    for (b, start) in e.phi_start.iter_mut().enumerate() {
+        let bottom = b as f64 / PHI_BUCKETS as f64 - 1e-6;
+        *start = (1..=32).filter(|&j| (e.tan_phi[j] as f64) < bottom).count() as u8;
+    }
     e
 });
 
@@ -79,15 +107,37 @@ pub fn encode_direction(d: Vec3) -> (u8, u8) {
 
 /// The theta cell of `z` = cos(theta): the number of edges k pi / 256 (k from 1 to 255) that
 /// theta is at or past, i.e. of edge cosines at or above z (a binary search: they decrease).
+///
+/// Counted on from the start of z's bucket: two steps without a branch (a bucket holds at most
+/// two edges away from the poles), then one by one near the poles. A binary search over the
+/// 255 edges, eight dependent steps, was half of the encoding's time.
 #[inline]
 fn theta_cell(e: &Edges, z: f32) -> u8 {
-    let mut k = 0;
-    for step in [128, 64, 32, 16, 8, 4, 2, 1] {
-        if e.cos_theta[k + step] >= z {
-            k += step;
-        }
+    // `as` saturates: z = 1 and above (or NaN) go to bucket 0, the rest is clamped.
+    let b = (((1.0 - z) * (THETA_BUCKETS as f32 / 2.0)) as usize).min(THETA_BUCKETS - 1);
+    let mut k = e.theta_start[b] as usize;
+    k += (e.cos_theta[k + 1] >= z) as usize;
+    k += (e.cos_theta[k + 1] >= z) as usize;
+    // cos_theta[256] is -infinity: the count stops at 255.
+    while e.cos_theta[k + 1] >= z {
+        k += 1;
     }
     k as u8
+}
+
+/// The edges among `tan_phi[1..=32]` below `r` in [0, 1] (`or_at`: or at it), counted on
+/// from the start of r's bucket (at most one edge a bucket).
+#[inline]
+fn phi_edges(e: &Edges, r: f32, or_at: bool) -> u32 {
+    let b = ((r * PHI_BUCKETS as f32) as usize).min(PHI_BUCKETS - 1);
+    let mut j = e.phi_start[b] as usize;
+    let below = |t: f32| t < r || (or_at && t == r);
+    j += below(e.tan_phi[j + 1]) as usize;
+    // tan_phi[33] is +infinity: the count stops at 32.
+    while below(e.tan_phi[j + 1]) {
+        j += 1;
+    }
+    j as u32
 }
 
 /// The phi cell of the azimuth of (x, y), not both zero: `floor((phi + pi) / (pi / 128))`
@@ -108,25 +158,12 @@ fn phi_cell(e: &Edges, x: f32, y: f32) -> u8 {
     let within = if b <= a {
         // Angle beta = atan(b / a) from the quadrant's start: cells floor(beta / w), the
         // edges j w (j from 1 to 32) at or below beta.
-        let r = b / a;
-        let mut j = 0;
-        for step in [32, 16, 8, 4, 2, 1] {
-            if e.tan_phi[j + step] <= r {
-                j += step;
-            }
-        }
-        j as u32
+        phi_edges(e, b / a, true)
     } else {
         // Angle pi / 2 - beta, beta = atan(a / b): cells 64 - ceil(beta / w), the edges j w
         // (j from 0 to 31) strictly below beta.
         let r = a / b;
-        let mut j = 0;
-        for step in [32, 16, 8, 4, 2, 1] {
-            if e.tan_phi[j + step] < r {
-                j += step;
-            }
-        }
-        64 - ((e.tan_phi[0] < r) as u32 + j as u32)
+        64 - ((e.tan_phi[0] < r) as u32 + phi_edges(e, r, false))
     };
     ((quadrant * 64 + within) & 255) as u8
 }
@@ -197,6 +234,60 @@ mod tests {
         assert!(worst <= 0.8, "worst angular error {worst} degrees");
         // Also not trivially small: the cells really are about 0.7 x 1.4 degrees.
         assert!(worst > 0.5, "worst angular error {worst} degrees");
+    }
+
+    /// The counts by binary search over the edges (how they were found before the buckets).
+    fn theta_cell_searched(e: &Edges, z: f32) -> u8 {
+        let mut k = 0;
+        for step in [128, 64, 32, 16, 8, 4, 2, 1] {
+            if e.cos_theta[k + step] >= z {
+                k += step;
+            }
+        }
+        k as u8
+    }
+
+    fn phi_edges_searched(e: &Edges, r: f32, or_at: bool) -> u32 {
+        let mut j = 0;
+        for step in [32, 16, 8, 4, 2, 1] {
+            let t = e.tan_phi[j + step];
+            if t < r || (or_at && t == r) {
+                j += step;
+            }
+        }
+        j as u32
+    }
+
+    /// The bucketed counts are the binary search's: on a fine grid, at every edge and one and
+    /// two f32 steps either side of it, and beyond the ends.
+    #[test]
+    fn bucketed_counts_are_the_searched_ones() {
+        let e = &*EDGES;
+        let near = |x: f32| {
+            let (up, down) = (x.next_up(), x.next_down());
+            [x, up, up.next_up(), down, down.next_down()]
+        };
+        let mut zs: Vec<f32> = (0..=200_000).map(|i| 1.0 - i as f32 * 1e-5).collect();
+        zs.extend(e.cos_theta[1..256].iter().flat_map(|&c| near(c)));
+        zs.extend(
+            [1.0, -1.0, 1.5, -1.5, 0.0, -0.0]
+                .iter()
+                .flat_map(|&z| near(z)),
+        );
+        for z in zs {
+            assert_eq!(theta_cell(e, z), theta_cell_searched(e, z), "z = {z:e}");
+        }
+        let mut rs: Vec<f32> = (0..=100_000).map(|i| i as f32 * 1e-5).collect();
+        rs.extend(e.tan_phi[0..=32].iter().flat_map(|&t| near(t)));
+        for r in rs.into_iter().filter(|r| (0.0..=1.0).contains(r)) {
+            for or_at in [false, true] {
+                assert_eq!(
+                    phi_edges(e, r, or_at),
+                    phi_edges_searched(e, r, or_at),
+                    "r = {r:e}, {or_at}"
+                );
+            }
+        }
     }
 
     /// The cells in exact arithmetic (f64 angles of the f32 input), and how far the input is
