@@ -184,7 +184,8 @@ type Emitted = Option<(EmittedPhoton, PhotonRng)>;
 /// and sorted while this one is traced, and a thread that finishes one stage's tasks takes
 /// the other's. Wall time on two threads, alternating runs: `ring` 0.92x to 0.98x (medians
 /// of 6 to 10 rounds), `sphere` 0.99x, for one more block's buffers (peak RSS +5.5 MiB on
-/// `ring`). The main thread's writing had already filled part of the idle time. A `Blocks`
+/// `ring`). The main thread's writing had already filled part of the idle time. The fates'
+/// return to photon order runs in parallel parts (see [`in_photon_order_of`]). A `Blocks`
 /// serves one run (one scene, emitter, seed and shard): a prepared block is known by its range
 /// alone.
 #[derive(Default)]
@@ -194,8 +195,17 @@ pub(crate) struct Blocks {
     /// The one after it, being prepared.
     next: Prepared,
     traced: Vec<(usize, Fate)>,
-    fates: Vec<Fate>,
+    /// Each photon's place in `traced` ([`NOT_TRACED`] for none).
+    slots: Vec<u32>,
+    /// The caustic photons of each [`TALLY`] photons, in photon order.
+    parts: Vec<(Vec<Caustic>, Counts)>,
 }
+
+/// The slot of a photon its light does not emit.
+const NOT_TRACED: u32 = u32::MAX;
+
+/// Photons a task puts back in photon order.
+const TALLY: usize = 1 << 13;
 
 /// A block emitted and in coherent order.
 #[derive(Default)]
@@ -261,7 +271,8 @@ impl Blocks {
             ready: Prepared::with_capacity(photons),
             next: Prepared::with_capacity(photons),
             traced: Vec::with_capacity(photons),
-            fates: Vec::with_capacity(photons),
+            slots: Vec::with_capacity(photons),
+            parts: Vec::new(),
         }
     }
 
@@ -290,9 +301,9 @@ impl Blocks {
                 .prepare(scene, emitter, seed, shard, range.clone());
         }
         let (ready, upcoming) = (&self.ready, &mut self.next);
-        let (traced, fates) = (&mut self.traced, &mut self.fates);
+        let (traced, slots, parts) = (&mut self.traced, &mut self.slots, &mut self.parts);
         let (counts, ()) = rayon::join(
-            || trace_prepared(scene, emitter, ready, photons, traced, fates, out),
+            || trace_prepared(scene, emitter, ready, photons, traced, slots, parts, out),
             || {
                 upcoming.range = None;
                 if next.start < next.end {
@@ -307,13 +318,15 @@ impl Blocks {
 
 /// Traces a prepared block of `photons` photons in its coherent order and appends the
 /// caustic photons in photon order.
+#[allow(clippy::too_many_arguments)]
 fn trace_prepared(
     scene: &Scene,
     emitter: &Emitter,
     block: &Prepared,
     photons: usize,
     traced: &mut Vec<(usize, Fate)>,
-    fates: &mut Vec<Fate>,
+    slots: &mut Vec<u32>,
+    parts: &mut Vec<(Vec<Caustic>, Counts)>,
     out: &mut Vec<Caustic>,
 ) -> Counts {
     let (emitted, order) = (&block.emitted, &block.order);
@@ -339,18 +352,49 @@ fn trace_prepared(
             (i, trace_emitted(scene, emitter, e, &mut rng, mirrors))
         })
         .collect_into_vec(traced);
-    // Photons their light does not emit (no aimed region) count as absorbed.
-    fates.clear();
-    fates.resize(photons, Fate::Absorbed);
-    for &(i, fate) in traced.iter() {
-        fates[i] = fate;
+    in_photon_order_of(traced, photons, slots, parts, out)
+}
+
+/// Appends the caustic photons of `traced` (a block of `photons` photons in coherent order,
+/// each with its place in the block) in photon order, and counts the fates.
+///
+/// In parallel parts, each reading its photons' fates through their slots: done in one
+/// pass on one thread, this came last in the block, with the other thread idle (on `ring`,
+/// 0.1 s of a 1.45 s run of 4e6 photons on two threads).
+fn in_photon_order_of(
+    traced: &[(usize, Fate)],
+    photons: usize,
+    slots: &mut Vec<u32>,
+    parts: &mut Vec<(Vec<Caustic>, Counts)>,
+    out: &mut Vec<Caustic>,
+) -> Counts {
+    slots.clear();
+    slots.resize(photons, NOT_TRACED);
+    for (j, &(i, _)) in traced.iter().enumerate() {
+        slots[i] = j as u32;
     }
+    parts.resize_with(photons.div_ceil(TALLY), Default::default);
+    slots
+        .par_chunks(TALLY)
+        .zip(parts.par_iter_mut())
+        .for_each(|(slots, (part, counts))| {
+            part.clear();
+            *counts = Counts::default();
+            for &j in slots {
+                match traced.get(j as usize) {
+                    Some(&(_, fate)) => tally(counts, fate, part),
+                    // Photons their light does not emit (no aimed region) count as absorbed.
+                    None => counts.absorbed += 1,
+                }
+            }
+        });
     let mut counts = Counts {
         emitted: photons as u64,
         ..Counts::default()
     };
-    for &fate in fates.iter() {
-        tally(&mut counts, fate, out);
+    for (part, c) in parts.iter().take(photons.div_ceil(TALLY)) {
+        out.extend_from_slice(part);
+        counts += *c;
     }
     counts
 }
