@@ -162,7 +162,7 @@ impl Cone {
 
 /// The sine and cosine of `psi` in [-pi / 4, pi / 4], from their Taylor series to psi^13 / 13!
 /// and psi^14 / 14! (the first terms left out are below 1e-13, far below the f32 direction's
-/// rounding). libm's `sincosf`, which this replaces, was a seventh of the emission's time on
+/// rounding). libm's `sincosf`, which this replaces, was an eighth of the emission's time on
 /// `sphere`.
 #[inline]
 fn sin_cos_quarter(psi: f64) -> (f64, f64) {
