@@ -207,6 +207,16 @@ const NOT_TRACED: u32 = u32::MAX;
 /// Photons a task puts back in photon order.
 const TALLY: usize = 1 << 13;
 
+/// An empty vector for `n` items whose whole 2 MiB pages are backed by huge pages where the
+/// kernel grants them (a hint): the blocks' buffers are megabytes each, touched first by the
+/// first block, and with 4 KiB pages their page faults were 9% of a run of 3e5 photons on
+/// `ring`; and the block's records are read at random.
+fn on_huge_pages<T>(n: usize) -> Vec<T> {
+    let mut v = Vec::with_capacity(n);
+    photon_map::advise_huge_pages(&mut v);
+    v
+}
+
 /// A block emitted and in coherent order.
 #[derive(Default)]
 struct Prepared {
@@ -223,7 +233,7 @@ impl Prepared {
     fn with_capacity(photons: usize) -> Prepared {
         Prepared {
             range: None,
-            emitted: Vec::with_capacity(photons),
+            emitted: on_huge_pages(photons),
             order: Vec::with_capacity(photons),
             spare: Vec::with_capacity(photons),
         }
@@ -270,7 +280,7 @@ impl Blocks {
         Blocks {
             ready: Prepared::with_capacity(photons),
             next: Prepared::with_capacity(photons),
-            traced: Vec::with_capacity(photons),
+            traced: on_huge_pages(photons),
             slots: Vec::with_capacity(photons),
             parts: Vec::new(),
         }
@@ -448,7 +458,7 @@ pub fn run<W: Write>(
         let batch = BATCH as usize;
         let mut records: Vec<Photon> = Vec::with_capacity(batch);
         let mut blocks = Blocks::with_capacity(batch);
-        let (mut tracing, mut writing) = (Vec::with_capacity(batch), Vec::with_capacity(batch));
+        let (mut tracing, mut writing) = (on_huge_pages(batch), on_huge_pages(batch));
         // The end of the batch in `writing`, when there is one.
         let mut pending: Option<u64> = None;
         let mut at = range.start;
