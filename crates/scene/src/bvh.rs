@@ -186,34 +186,14 @@ pub fn closest_uv(
     ray: &Ray,
 ) -> Option<(u32, f32, Barycentric)> {
     if ray.outside != NOT_CONVEX {
-        return closest_uv_outside(tree, triangles, scale, ray);
+        return closest_uv_in::<true>(tree, triangles, scale, ray);
     }
-    closest_uv_plain(tree, triangles, scale, ray)
-}
-
-// Never: inlined into the tracer's loop (which it was not before the copy for convex
-// objects) it ran `ring` 1.05x slower.
-#[inline(never)]
-fn closest_uv_plain(
-    tree: &Bvh8,
-    triangles: &[Packed],
-    scale: f32,
-    ray: &Ray,
-) -> Option<(u32, f32, Barycentric)> {
     closest_uv_in::<false>(tree, triangles, scale, ray)
 }
 
+// Never, both copies: inlined into the tracer's loop (which the common one was not before the
+// copy for convex objects) it ran `ring` 1.05x slower.
 #[inline(never)]
-fn closest_uv_outside(
-    tree: &Bvh8,
-    triangles: &[Packed],
-    scale: f32,
-    ray: &Ray,
-) -> Option<(u32, f32, Barycentric)> {
-    closest_uv_in::<true>(tree, triangles, scale, ray)
-}
-
-#[inline(always)]
 fn closest_uv_in<const OUTSIDE: bool>(
     tree: &Bvh8,
     triangles: &[Packed],

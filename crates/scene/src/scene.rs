@@ -287,14 +287,11 @@ impl Scene {
 
     /// [`Scene::intersect`] without the receiver's colour (`color` is white: no vertex colour
     /// or texture is read), for paths that do not shade: photons store the power that arrives,
-    /// and the renderer applies the receiver's colour where it looks.
-    // Always: the tracer's one call site of it is hot, and LLVM left it out of line once the
-    // light buffer added a second path (+40 instructions a photon on `ring`).
-    #[inline(always)]
+    /// and the renderer applies the receiver's colour where it looks. The tracer's query is
+    /// [`Scene::intersect_from`], which this is without a light buffer.
+    #[inline]
     pub fn intersect_uncoloured(&self, ray: &Ray) -> Option<Hit> {
-        let g = &self.geometry;
-        let (id, t, b) = bvh::closest_uv(&g.tree, &g.triangles, g.scale, ray)?;
-        Some(self.hit_record(id, t, b, false))
+        self.intersect_from(None, ray)
     }
 
     /// [`Scene::intersect_uncoloured`], through `buffer` where it has one and covers the ray

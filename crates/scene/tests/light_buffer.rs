@@ -20,10 +20,6 @@ fn through(s: &Scene, b: &LightBuffer, ray: &Ray) -> Option<Hit> {
         .intersect_through(b, ray)
         .unwrap_or_else(|| s.intersect_uncoloured(ray));
     assert!(same(hit, apart), "{ray:?}");
-    assert!(same(
-        s.intersect_from(None, ray),
-        s.intersect_uncoloured(ray)
-    ));
     // The projection map's probes: the material of the same hit.
     assert_eq!(
         s.material_seen_from(Some(b), ray).map(|m| m as *const _),
