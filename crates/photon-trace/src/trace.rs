@@ -128,8 +128,11 @@ fn traced<const MIRRORS: bool>(
         let Some(hit) = scene.intersect_from(buffer.take(), &ray) else {
             return Fate::Escaped;
         };
-        // Beer's law over the distance travelled inside the current medium, per channel.
-        power *= specular::transmittance(&media, hit.t);
+        // Beer's law over the distance travelled inside the current medium, per channel
+        // (among mirrors alone no medium is ever entered).
+        if !MIRRORS {
+            power *= specular::transmittance(&media, hit.t);
+        }
         let d = ray.direction;
         let material = scene.material(&hit);
         if MIRRORS && let &Material::Mirror { reflectance } = material {
