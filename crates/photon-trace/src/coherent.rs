@@ -13,11 +13,19 @@
 use glam::Vec3;
 
 /// The sort key of the photon at `place` (below 2^16) in its block, emitted by light `light`
-/// along `direction`: light (16 bits), direction (32), place (16). Keys are distinct, so the
-/// order is a function of the photons alone.
+/// along `direction`: light (16 bits; lights past 65534 share 65534), direction (32), place
+/// (16). Keys are distinct and never [`NO_KEY`], so the order is a function of the photons
+/// alone.
 pub fn key(light: usize, direction: Vec3, place: usize) -> u64 {
-    ((light as u64 & 0xffff) << 48) | ((direction_key(direction) as u64) << 16) | place as u64
+    let light = light.min(LIGHTS_KEYED) as u64;
+    (light << 48) | ((direction_key(direction) as u64) << 16) | place as u64
 }
+
+/// The largest light field of a [`key`]: the one above is [`NO_KEY`]'s.
+const LIGHTS_KEYED: usize = 0xfffe;
+
+/// The key of a photon its light does not emit (larger than every [`key`]).
+pub const NO_KEY: u64 = u64::MAX;
 
 /// The place in its block of the photon of `key`.
 pub fn place(key: u64) -> usize {
@@ -144,6 +152,16 @@ mod tests {
             sort(&mut got, &mut Vec::new());
             assert_eq!(got, want, "{lights} lights, {n} keys");
         }
+    }
+
+    #[test]
+    fn keys_are_below_no_key_at_every_light() {
+        for light in [0, 1, 0xfffd, 0xfffe, 0xffff, 1 << 20, usize::MAX] {
+            let k = key(light, Vec3::NAN, 0xffff);
+            assert!(k < NO_KEY, "light {light}: {k:x}");
+            assert_eq!(place(k), 0xffff);
+        }
+        assert!(cell(key(0xffff, Vec3::Z, 0)) == cell(key(0xfffe, Vec3::Z, 0)));
     }
 
     #[test]

@@ -250,6 +250,8 @@ impl Prepared {
     ) {
         let photons = (range.end - range.start) as usize;
         let emission = emitter.seeded(seed);
+        // Each photon's key is made as it is emitted, in parallel: made afterwards, in one
+        // pass over the block's records, it was a serial millisecond a block on `ring`.
         (0..photons)
             .into_par_iter()
             .with_min_len(TASK as usize)
@@ -259,16 +261,13 @@ impl Prepared {
                 let ahead = |n| shard.global(range.start + i as u64 + n);
                 emission.prefetch(ahead(8), ahead(4));
                 let mut rng = PhotonRng::new(seed, k);
-                let e = emission.emit(scene, k, &mut rng)?;
-                Some((e, rng))
+                match emission.emit(scene, k, &mut rng) {
+                    Some(e) => (Some((e, rng)), coherent::key(e.light, e.direction, i)),
+                    None => (None, coherent::NO_KEY),
+                }
             })
-            .collect_into_vec(&mut self.emitted);
-        self.order.clear();
-        self.order
-            .extend(self.emitted.iter().enumerate().filter_map(|(i, e)| {
-                let (e, _) = e.as_ref()?;
-                Some(coherent::key(e.light, e.direction, i))
-            }));
+            .unzip_into_vecs(&mut self.emitted, &mut self.order);
+        self.order.retain(|&key| key != coherent::NO_KEY);
         coherent::sort(&mut self.order, &mut self.spare);
         self.range = Some(range);
     }
