@@ -4,6 +4,7 @@
 
 use std::io::Write;
 use std::ops::Range;
+use std::sync::atomic::{AtomicU32, Ordering};
 use std::time::Instant;
 
 use photon_map::{MapError, Photon, StreamInfo, StreamWriter};
@@ -194,9 +195,10 @@ pub(crate) struct Blocks {
     ready: Prepared,
     /// The one after it, being prepared.
     next: Prepared,
-    traced: Vec<(usize, Fate)>,
-    /// Each photon's place in `traced` ([`NOT_TRACED`] for none).
-    slots: Vec<u32>,
+    /// The fates, in coherent order.
+    traced: Vec<Fate>,
+    /// Each photon's place in `traced` ([`NOT_TRACED`] for none), written as it is traced.
+    slots: Vec<AtomicU32>,
     /// The caustic photons of each [`TALLY`] photons, in photon order.
     parts: Vec<(Vec<Caustic>, Counts)>,
 }
@@ -206,6 +208,8 @@ const NOT_TRACED: u32 = u32::MAX;
 
 /// Photons a task puts back in photon order.
 const TALLY: usize = 1 << 13;
+/// How many photons ahead [`in_photon_order_of`] asks for a fate.
+const FATES_AHEAD: usize = 16;
 
 /// An empty vector for `n` items whose whole 2 MiB pages are backed by huge pages where the
 /// kernel grants them (a hint): the blocks' buffers are megabytes each, touched first by the
@@ -333,13 +337,16 @@ fn trace_prepared(
     emitter: &Emitter,
     block: &Prepared,
     photons: usize,
-    traced: &mut Vec<(usize, Fate)>,
-    slots: &mut Vec<u32>,
+    traced: &mut Vec<Fate>,
+    slots: &mut Vec<AtomicU32>,
     parts: &mut Vec<(Vec<Caustic>, Counts)>,
     out: &mut Vec<Caustic>,
 ) -> Counts {
     let (emitted, order) = (&block.emitted, &block.order);
     let mirrors = scene.mirrors_only();
+    slots.clear();
+    slots.resize_with(photons, || AtomicU32::new(NOT_TRACED));
+    let places: &[AtomicU32] = slots;
     order
         .par_iter()
         .enumerate()
@@ -358,30 +365,29 @@ fn trace_prepared(
                 unreachable!("only emitted photons are ordered")
             };
             let mut rng = rng.clone();
-            (i, trace_emitted(scene, emitter, e, &mut rng, mirrors))
+            // Each photon has its own slot (keys are distinct): the inverse of the order,
+            // made here rather than in a serial pass afterwards (a third of a millisecond a
+            // block on `ring`).
+            places[i].store(j as u32, Ordering::Relaxed);
+            trace_emitted(scene, emitter, e, &mut rng, mirrors)
         })
         .collect_into_vec(traced);
-    in_photon_order_of(traced, photons, slots, parts, out)
+    in_photon_order_of(traced, places, parts, out)
 }
 
-/// Appends the caustic photons of `traced` (a block of `photons` photons in coherent order,
-/// each with its place in the block) in photon order, and counts the fates.
+/// Appends the caustic photons of `traced` (the fates of a block in coherent order; `slots`:
+/// each photon's place in it, in photon order) in photon order, and counts the fates.
 ///
 /// In parallel parts, each reading its photons' fates through their slots: done in one
 /// pass on one thread, this came last in the block, with the other thread idle (on `ring`,
 /// 0.1 s of a 1.45 s run of 4e6 photons on two threads).
 fn in_photon_order_of(
-    traced: &[(usize, Fate)],
-    photons: usize,
-    slots: &mut Vec<u32>,
+    traced: &[Fate],
+    slots: &[AtomicU32],
     parts: &mut Vec<(Vec<Caustic>, Counts)>,
     out: &mut Vec<Caustic>,
 ) -> Counts {
-    slots.clear();
-    slots.resize(photons, NOT_TRACED);
-    for (j, &(i, _)) in traced.iter().enumerate() {
-        slots[i] = j as u32;
-    }
+    let photons = slots.len();
     parts.resize_with(photons.div_ceil(TALLY), Default::default);
     slots
         .par_chunks(TALLY)
@@ -389,9 +395,18 @@ fn in_photon_order_of(
         .for_each(|(slots, (part, counts))| {
             part.clear();
             *counts = Counts::default();
-            for &j in slots {
-                match traced.get(j as usize) {
-                    Some(&(_, fate)) => tally(counts, fate, part),
+            for (n, j) in slots.iter().enumerate() {
+                // The fates (2.9 MB a block) are read here at random: ask ahead for them
+                // (the missed loads were half of this loop's samples on `ring`).
+                if let Some(ahead) = slots.get(n + FATES_AHEAD) {
+                    let p = traced
+                        .as_ptr()
+                        .wrapping_add(ahead.load(Ordering::Relaxed) as usize);
+                    photon_map::prefetch(p.cast::<u8>());
+                    photon_map::prefetch(p.cast::<u8>().wrapping_add(size_of::<Fate>() - 1));
+                }
+                match traced.get(j.load(Ordering::Relaxed) as usize) {
+                    Some(&fate) => tally(counts, fate, part),
                     // Photons their light does not emit (no aimed region) count as absorbed.
                     None => counts.absorbed += 1,
                 }
