@@ -51,6 +51,19 @@ pub fn trace_range(
     local: Range<u64>,
     out: &mut Vec<Caustic>,
 ) -> Counts {
+    trace_range_keeping(scene, emitter, seed, shard, local, &|c| *c, out)
+}
+
+/// [`trace_range`], keeping `keep(c)` of each caustic photon `c`.
+fn trace_range_keeping<T>(
+    scene: &Scene,
+    emitter: &Emitter,
+    seed: u64,
+    shard: Shard,
+    local: Range<u64>,
+    keep: &impl Fn(&Caustic) -> T,
+    out: &mut Vec<T>,
+) -> Counts {
     let mut counts = Counts::default();
     let emission = emitter.seeded(seed);
     let mirrors = scene.mirrors_only();
@@ -66,7 +79,7 @@ pub fn trace_range(
             continue;
         };
         let fate = trace_emitted(scene, emitter, &e, &mut rng, mirrors);
-        tally(&mut counts, fate, out);
+        tally(&mut counts, fate, keep, out);
     }
     counts
 }
@@ -99,23 +112,25 @@ fn trace_emitted(
 /// 1720 instructions a photon against 1581, 11 more L1 misses, and took 1.02x the time.
 pub const COHERENT_TRIANGLES: usize = 1 << 10;
 
-/// [`trace_range`] in parallel tasks, concatenated in photon order.
-fn in_photon_order(
+/// [`trace_range_keeping`] in parallel tasks, concatenated in photon order.
+fn in_photon_order<T: Send>(
     scene: &Scene,
     emitter: &Emitter,
     seed: u64,
     shard: Shard,
     range: Range<u64>,
-    out: &mut Vec<Caustic>,
+    keep: &(impl Fn(&Caustic) -> T + Sync),
+    out: &mut Vec<T>,
 ) -> Counts {
     let tasks = (range.end - range.start).div_ceil(TASK);
-    let parts: Vec<(Vec<Caustic>, Counts)> = (0..tasks)
+    let parts: Vec<(Vec<T>, Counts)> = (0..tasks)
         .into_par_iter()
         .map(|t| {
             let start = range.start + t * TASK;
             let end = (start + TASK).min(range.end);
             let mut part = Vec::with_capacity((end - start) as usize);
-            let counts = trace_range(scene, emitter, seed, shard, start..end, &mut part);
+            let local = start..end;
+            let counts = trace_range_keeping(scene, emitter, seed, shard, local, keep, &mut part);
             (part, counts)
         })
         .collect();
@@ -127,12 +142,13 @@ fn in_photon_order(
     counts
 }
 
-/// Counts a photon's fate, keeping it if it was stored.
-fn tally(counts: &mut Counts, fate: Fate, out: &mut Vec<Caustic>) {
+/// Counts a photon's fate, keeping `keep` of it if it was stored.
+#[inline(always)]
+fn tally<T>(counts: &mut Counts, fate: Fate, keep: &impl Fn(&Caustic) -> T, out: &mut Vec<T>) {
     match fate {
         Fate::Stored(c) => {
             counts.stored += 1;
-            out.push(c);
+            out.push(keep(&c));
         }
         Fate::Absorbed => counts.absorbed += 1,
         Fate::Escaped => counts.escaped += 1,
@@ -157,7 +173,16 @@ pub fn trace_batch(
     while at < range.end {
         let end = (at + BATCH).min(range.end);
         let next = end..(end + BATCH).min(range.end);
-        counts += blocks.trace(scene, emitter, seed, shard, at..end, next, &mut all);
+        counts += blocks.trace(
+            scene,
+            emitter,
+            seed,
+            shard,
+            at..end,
+            next,
+            &|c| *c,
+            &mut all,
+        );
         at = end;
     }
     (all, counts)
@@ -189,8 +214,7 @@ type Emitted = Option<(EmittedPhoton, PhotonRng)>;
 /// return to photon order runs in parallel parts (see [`in_photon_order_of`]). A `Blocks`
 /// serves one run (one scene, emitter, seed and shard): a prepared block is known by its range
 /// alone.
-#[derive(Default)]
-pub(crate) struct Blocks {
+pub(crate) struct Blocks<T> {
     /// The block to trace next, emitted and sorted.
     ready: Prepared,
     /// The one after it, being prepared.
@@ -199,8 +223,20 @@ pub(crate) struct Blocks {
     traced: Vec<Fate>,
     /// Each photon's place in `traced` ([`NOT_TRACED`] for none), written as it is traced.
     slots: Vec<AtomicU32>,
-    /// The caustic photons of each [`TALLY`] photons, in photon order.
-    parts: Vec<(Vec<Caustic>, Counts)>,
+    /// What is kept of the caustic photons of each [`TALLY`] photons, in photon order.
+    parts: Vec<(Vec<T>, Counts)>,
+}
+
+impl<T> Default for Blocks<T> {
+    fn default() -> Self {
+        Blocks {
+            ready: Prepared::default(),
+            next: Prepared::default(),
+            traced: Vec::new(),
+            slots: Vec::new(),
+            parts: Vec::new(),
+        }
+    }
 }
 
 /// The slot of a photon its light does not emit.
@@ -277,9 +313,9 @@ impl Prepared {
     }
 }
 
-impl Blocks {
+impl<T: Copy + Send> Blocks<T> {
     /// Buffers for blocks of up to `photons` photons.
-    pub(crate) fn with_capacity(photons: usize) -> Blocks {
+    pub(crate) fn with_capacity(photons: usize) -> Blocks<T> {
         Blocks {
             ready: Prepared::with_capacity(photons),
             next: Prepared::with_capacity(photons),
@@ -289,9 +325,9 @@ impl Blocks {
         }
     }
 
-    /// Traces the shard's photons `range` (at most [`BATCH`]) and appends the caustic photons
-    /// in photon order; meanwhile emits and sorts `next` (empty: none), the block the next
-    /// call will trace.
+    /// Traces the shard's photons `range` (at most [`BATCH`]) and appends `keep` of each
+    /// caustic photon in photon order; meanwhile emits and sorts `next` (empty: none), the
+    /// block the next call will trace.
     #[allow(clippy::too_many_arguments)]
     pub(crate) fn trace(
         &mut self,
@@ -301,13 +337,14 @@ impl Blocks {
         shard: Shard,
         range: Range<u64>,
         next: Range<u64>,
-        out: &mut Vec<Caustic>,
+        keep: &(impl Fn(&Caustic) -> T + Sync),
+        out: &mut Vec<T>,
     ) -> Counts {
         let photons = (range.end - range.start) as usize;
         assert!(photons <= BATCH as usize, "a block of {photons} photons");
         assert!(next.end - next.start <= BATCH, "a next block of {:?}", next);
         if scene.triangle_count() < COHERENT_TRIANGLES {
-            return in_photon_order(scene, emitter, seed, shard, range, out);
+            return in_photon_order(scene, emitter, seed, shard, range, keep, out);
         }
         if self.ready.range.as_ref() != Some(&range) {
             self.ready
@@ -316,7 +353,11 @@ impl Blocks {
         let (ready, upcoming) = (&self.ready, &mut self.next);
         let (traced, slots, parts) = (&mut self.traced, &mut self.slots, &mut self.parts);
         let (counts, ()) = rayon::join(
-            || trace_prepared(scene, emitter, ready, photons, traced, slots, parts, out),
+            || {
+                trace_prepared(
+                    scene, emitter, ready, photons, traced, slots, keep, parts, out,
+                )
+            },
             || {
                 upcoming.range = None;
                 if next.start < next.end {
@@ -329,18 +370,19 @@ impl Blocks {
     }
 }
 
-/// Traces a prepared block of `photons` photons in its coherent order and appends the
-/// caustic photons in photon order.
+/// Traces a prepared block of `photons` photons in its coherent order and appends `keep` of
+/// each caustic photon in photon order.
 #[allow(clippy::too_many_arguments)]
-fn trace_prepared(
+fn trace_prepared<T: Copy + Send>(
     scene: &Scene,
     emitter: &Emitter,
     block: &Prepared,
     photons: usize,
     traced: &mut Vec<Fate>,
     slots: &mut Vec<AtomicU32>,
-    parts: &mut Vec<(Vec<Caustic>, Counts)>,
-    out: &mut Vec<Caustic>,
+    keep: &(impl Fn(&Caustic) -> T + Sync),
+    parts: &mut Vec<(Vec<T>, Counts)>,
+    out: &mut Vec<T>,
 ) -> Counts {
     let (emitted, order) = (&block.emitted, &block.order);
     let mirrors = scene.mirrors_only();
@@ -372,20 +414,23 @@ fn trace_prepared(
             trace_emitted(scene, emitter, e, &mut rng, mirrors)
         })
         .collect_into_vec(traced);
-    in_photon_order_of(traced, places, parts, out)
+    in_photon_order_of(traced, places, keep, parts, out)
 }
 
-/// Appends the caustic photons of `traced` (the fates of a block in coherent order; `slots`:
-/// each photon's place in it, in photon order) in photon order, and counts the fates.
+/// Appends `keep` of the caustic photons of `traced` (the fates of a block in coherent order;
+/// `slots`: each photon's place in it, in photon order) in photon order, and counts the fates.
+/// Quantised here (`keep`, in [`run`]), the photons are copied once, as records of 20 bytes
+/// rather than of 40, and need no pass of their own.
 ///
 /// In parallel parts, each reading its photons' fates through their slots: done in one
 /// pass on one thread, this came last in the block, with the other thread idle (on `ring`,
 /// 0.1 s of a 1.45 s run of 4e6 photons on two threads).
-fn in_photon_order_of(
+fn in_photon_order_of<T: Copy + Send>(
     traced: &[Fate],
     slots: &[AtomicU32],
-    parts: &mut Vec<(Vec<Caustic>, Counts)>,
-    out: &mut Vec<Caustic>,
+    keep: &(impl Fn(&Caustic) -> T + Sync),
+    parts: &mut Vec<(Vec<T>, Counts)>,
+    out: &mut Vec<T>,
 ) -> Counts {
     let photons = slots.len();
     parts.resize_with(photons.div_ceil(TALLY), Default::default);
@@ -406,7 +451,7 @@ fn in_photon_order_of(
                     photon_map::prefetch(p.cast::<u8>().wrapping_add(size_of::<Fate>() - 1));
                 }
                 match traced.get(j.load(Ordering::Relaxed) as usize) {
-                    Some(&fate) => tally(counts, fate, part),
+                    Some(&fate) => tally(counts, fate, keep, part),
                     // Photons their light does not emit (no aimed region) count as absorbed.
                     None => counts.absorbed += 1,
                 }
@@ -423,21 +468,9 @@ fn in_photon_order_of(
     counts
 }
 
-/// Quantises a batch's caustic photons (RGBE, direction angles; in parallel) and writes them.
-fn write_batch<W: Write>(
-    caustics: &[Caustic],
-    records: &mut Vec<Photon>,
-    writer: &mut StreamWriter<W>,
-) -> Result<(), MapError> {
-    if caustics.is_empty() {
-        return Ok(());
-    }
-    caustics
-        .par_iter()
-        .with_min_len(1024)
-        .map(|c| Photon::new_dithered(c.position, c.power, c.incoming, c.dither))
-        .collect_into_vec(records);
-    writer.push_all(records)
+/// A caustic photon's record (RGBE power, direction angles) as it is written.
+fn record(c: &Caustic) -> Photon {
+    Photon::new_dithered(c.position, c.power, c.incoming, c.dither)
 }
 
 /// Traces the shard and writes its photon stream to `w`; `progress` is told the number of
@@ -465,12 +498,11 @@ pub fn run<W: Write>(
     // accounted for as emitted so that merged maps still normalise by the whole run.
     let possible = scene.has_specular() && emitter.lights.iter().any(|l| !l.aim.is_empty());
     if possible {
-        // Batch i + 1 is traced (by the pool) while this thread quantises and writes batch
-        // i, so that the pool is not idle while a batch is written. The buffers are allocated
-        // here at full size: grown on a pool thread, they came from that thread's malloc
-        // arena, and the peak RSS grew by 14 MiB on `sphere`.
+        // Batch i + 1 is traced (by the pool) while this thread writes batch i's records, so
+        // that the pool is not idle while a batch is written. The buffers are allocated here
+        // at full size: grown on a pool thread, they came from that thread's malloc arena, and
+        // the peak RSS grew by 14 MiB on `sphere`.
         let batch = BATCH as usize;
-        let mut records: Vec<Photon> = Vec::with_capacity(batch);
         let mut blocks = Blocks::with_capacity(batch);
         let (mut tracing, mut writing) = (on_huge_pages(batch), on_huge_pages(batch));
         // The end of the batch in `writing`, when there is one.
@@ -491,12 +523,13 @@ pub fn run<W: Write>(
                             opts.shard,
                             at..end,
                             next,
+                            &record,
                             &mut tracing,
                         );
                         traced = Some(c);
                     });
                 }
-                write_batch(&writing, &mut records, &mut writer)
+                writer.push_all(&writing)
             });
             wrote?;
             if let Some(done) = pending.take() {
