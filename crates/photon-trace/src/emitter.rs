@@ -14,7 +14,7 @@
 use std::ops::Range;
 
 use glam::Vec3;
-use scene::{Light, LightBuffer, LightKind, Material, Ray, Scene};
+use scene::{Light, LightBuffer, LightKind, Ray, Scene};
 
 use crate::aim::Aim;
 use crate::cone::{Bounds, Cone};
@@ -163,8 +163,7 @@ impl Emitter {
                         aim.contains(d)
                             && light.radiant_intensity(d).max_element() > 0.0
                             && scene
-                                .material_seen_from(buffer.as_ref(), &Ray::new(light.position, d))
-                                .is_some_and(Material::is_specular)
+                                .sees_specular_from(buffer.as_ref(), &Ray::new(light.position, d))
                     });
                     aim.with_map(map);
                 }

@@ -305,6 +305,16 @@ impl LightBuffer {
         Some(first + q(b) * r + q(a))
     }
 
+    /// Whether a triangle of the cell of direction `d` satisfies `holds` (given its index):
+    /// None for a direction outside the grid. Every triangle a ray from the light along `d`
+    /// can hit is in the cell, so none holding means the ray's hit, if any, does not.
+    #[inline]
+    pub(crate) fn any_in_cell(&self, d: Vec3, holds: impl Fn(u32) -> bool) -> Option<bool> {
+        let cell = self.cell_of(d)?;
+        let list = &self.entries[self.start[cell] as usize..self.start[cell + 1] as usize];
+        Some(list.iter().any(|e| holds(e.triangle)))
+    }
+
     /// Closest hit of `ray` (leaving [`LightBuffer::origin`]) as [`bvh::closest_uv`] gives it;
     /// None when its direction is outside the grid.
     #[inline(always)]

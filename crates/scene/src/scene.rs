@@ -391,6 +391,25 @@ impl Scene {
         Some(&self.materials[g.triangles[id as usize].material as usize])
     }
 
+    /// Whether the closest hit of `ray` is specular: [`Scene::material_seen_from`], but a ray
+    /// from `buffer`'s light whose cell of the buffer holds no specular triangle is answered
+    /// without a triangle test. The projection map's probes are mostly such rays (on `ring`,
+    /// nine in ten see only the floor), and cost about 70 ns each through the buffer.
+    pub fn sees_specular_from(&self, buffer: Option<&LightBuffer>, ray: &Ray) -> bool {
+        let g = &self.geometry;
+        let specular =
+            |id: u32| self.materials[g.triangles[id as usize].material as usize].is_specular();
+        if let Some(b) = buffer
+            && ray.origin == b.origin()
+            && ray.leaving == crate::ray::LEAVES_NONE
+            && b.any_in_cell(ray.direction, specular) == Some(false)
+        {
+            return false;
+        }
+        self.material_seen_from(buffer, ray)
+            .is_some_and(Material::is_specular)
+    }
+
     /// The triangles' world positions, in the scene's internal (BVH) order.
     pub fn triangle_positions(&self) -> impl Iterator<Item = [Vec3; 3]> + '_ {
         let unscale = self.geometry.unscale;

@@ -1,7 +1,7 @@
 //! The light buffer finds the first hits the BVH finds (see `scene::light_buffer`).
 
 use glam::Vec3;
-use scene::{Hit, LightBuffer, Ray, Scene};
+use scene::{Hit, LightBuffer, Material, Ray, Scene};
 use test_kit::Rng;
 use test_kit::scenes::{glass_sphere_on_floor, point_light};
 
@@ -24,6 +24,12 @@ fn through(s: &Scene, b: &LightBuffer, ray: &Ray) -> Option<Hit> {
     assert_eq!(
         s.material_seen_from(Some(b), ray).map(|m| m as *const _),
         s.material_seen(ray).map(|m| m as *const _)
+    );
+    // And whether it is specular, which a cell without specular triangles answers alone.
+    assert_eq!(
+        s.sees_specular_from(Some(b), ray),
+        s.material_seen(ray).is_some_and(Material::is_specular),
+        "{ray:?}"
     );
     hit
 }
@@ -63,13 +69,14 @@ fn first_hits_are_the_bvh_hits() {
     let b = buffer(&s);
     assert!(b.entries() > s.triangle_count());
     let mut rng = Rng(7);
-    let (mut inside, mut covered) = (0, 0);
+    let (mut inside, mut covered, mut specular) = (0, 0, 0);
     for _ in 0..40_000 {
         // Directions around the cone's axis, some beyond the grid (left to the BVH).
         let d = (axis + 0.35 * rng.dir()).normalize();
         let ray = Ray::new(LIGHT, d);
         inside += (d.dot(axis) as f64 >= cos) as u32;
         covered += s.intersect_through(&b, &ray).is_some() as u32;
+        specular += s.sees_specular_from(Some(&b), &ray) as u32;
         assert!(
             same(through(&s, &b, &ray), s.intersect_uncoloured(&ray)),
             "direction {d}"
@@ -82,6 +89,11 @@ fn first_hits_are_the_bvh_hits() {
         }
     }
     assert!(inside > 10_000, "{inside} of 40000 in the cone");
+    // Both answers, many of the noes from the floor's cells alone.
+    assert!(
+        (10_000..covered).contains(&specular),
+        "{specular} see the sphere"
+    );
     assert!(covered >= inside, "{covered} covered, {inside} in the cone");
     assert!(
         covered < 40_000,
