@@ -4,6 +4,10 @@
 //! map), and the emission and tracing rates per CPU-second over `PHOTONS` photons.
 //!
 //! `cargo bench -p photon-trace --bench emission` (`MIRRORS=1,1000,10000`, `PHOTONS=100000`).
+//!
+//! Then the emitter's set-up (light buffer and projection map included) on the canonical
+//! scenes, `SCENES` (default "ring sphere cognac") for a run of `SETUP_PHOTONS` (1e6), best
+//! and median of `ROUNDS` (20) builds.
 
 use std::path::Path;
 use std::time::Instant;
@@ -137,5 +141,43 @@ fn main() {
                 counts.stored
             );
         }
+    }
+    canonical_setup();
+}
+
+/// The emitter's set-up on the canonical scenes.
+fn canonical_setup() {
+    let var = |k: &str, d: &str| std::env::var(k).unwrap_or_else(|_| d.into());
+    let photons = var("SETUP_PHOTONS", "1e6")
+        .parse::<f64>()
+        .map_or(1_000_000, |v| v as u64);
+    let rounds = var("ROUNDS", "20").parse::<usize>().unwrap_or(20).max(1);
+    println!(
+        "\n{:<8} {:>10} {:>12} {:>12}",
+        "scene", "photons", "best_ms", "median_ms"
+    );
+    for name in var("SCENES", "ring sphere cognac").split_whitespace() {
+        let path = Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("../../scenes")
+            .join(format!("{name}.gltf"));
+        let scene = Scene::load(&path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+        let mut ms: Vec<f64> = (0..rounds)
+            .map(|_| {
+                let t = Instant::now();
+                std::hint::black_box(Emitter::new(
+                    &scene,
+                    photons,
+                    Aiming::Projected,
+                    Sequence::R2,
+                ));
+                t.elapsed().as_secs_f64() * 1e3
+            })
+            .collect();
+        ms.sort_by(f64::total_cmp);
+        println!(
+            "{name:<8} {photons:>10} {:>12.2} {:>12.2}",
+            ms[0],
+            ms[rounds / 2]
+        );
     }
 }
