@@ -1,8 +1,15 @@
-//! The order photons of a batch are traced in: by light, then by direction along a Morton
-//! curve over the octahedral map of the sphere (to a 65536 x 65536 grid; in photon order
-//! within a cell of it), so that photons traced one after another (and the tasks of a thread)
-//! follow neighbouring rays through the same BVH nodes and triangles, and the same cells of a
-//! light buffer.
+//! The order photons of a batch are traced in: by light, then along a Morton curve over the
+//! photons' points of the unit square (the low-discrepancy sequence's two numbers, to a 65536
+//! x 65536 grid; [`point_key`]), or over the octahedral map of their directions ([`key`]; the
+//! random sequence, and scenes where the point order is the worse, see
+//! `run::keyed_by_point`); in photon order within a cell. Photons traced one after
+//! another (and the tasks of a thread) then follow neighbouring rays through the same BVH
+//! nodes and triangles, and the same cells of a light buffer. The emission maps the square to
+//! directions continuously almost everywhere (`Aim::sample_at`), so close points are close
+//! directions; and a point is known from the photon's number alone, so such a photon can be
+//! emitted when it is traced, in this order, instead of being emitted in photon order and kept
+//! (72 bytes) until then: ring 3248 -> 3046 instructions a photon. Where that pays is
+//! `run::keyed_by_point`.
 //!
 //! The low-discrepancy emission spreads consecutive photon numbers as far apart as it can,
 //! which is the worst order for the caches: on `sphere`, tracing a batch of 65536 photons in
@@ -26,6 +33,16 @@ const LIGHTS_KEYED: usize = 0xfffe;
 
 /// The key of a photon its light does not emit (larger than every [`key`]).
 pub const NO_KEY: u64 = u64::MAX;
+
+/// The sort key of the photon at `place` (below 2^16) in its block, of light plan `light`,
+/// whose point of the unit square is `point` (64-bit fixed point): light (16 bits; lights past
+/// 65534 share 65534), the Morton code of the point's top 16 bits a coordinate (32), place
+/// (16). Distinct and never [`NO_KEY`], as [`key`]'s.
+pub fn point_key(light: usize, point: [u64; 2], place: usize) -> u64 {
+    let light = light.min(LIGHTS_KEYED) as u64;
+    let [u, v] = point.map(|x| spread((x >> 48) as u32) as u64);
+    (light << 48) | ((u | (v << 1)) << 16) | place as u64
+}
 
 /// The place in its block of the photon of `key`.
 pub fn place(key: u64) -> usize {
@@ -162,6 +179,23 @@ mod tests {
             assert_eq!(place(k), 0xffff);
         }
         assert!(cell(key(0xffff, Vec3::Z, 0)) == cell(key(0xfffe, Vec3::Z, 0)));
+    }
+
+    #[test]
+    fn point_keys_order_by_light_then_along_the_curve() {
+        let half = 1u64 << 63;
+        let k = |light, u: u64, v: u64, place| point_key(light, [u, v], place);
+        assert!(k(0, u64::MAX, u64::MAX, 0xffff) < k(1, 0, 0, 0));
+        // The curve's first step is in u, then v, within the first quarter.
+        assert!(k(0, 0, 0, 5) < k(0, 1 << 48, 0, 0));
+        assert!(k(0, 1 << 48, 0, 0) < k(0, 0, 1 << 48, 0));
+        assert!(k(0, half - 1, half - 1, 0) < k(0, half, 0, 0));
+        // Below 2^48 the point does not count: the place orders.
+        assert_eq!(cell(k(2, 1 << 47, 7, 3)), cell(k(2, 0, 0, 9)));
+        assert_eq!(place(k(3, half, half, 0xabc)), 0xabc);
+        for light in [0xfffe, 0xffff, usize::MAX] {
+            assert!(k(light, u64::MAX, u64::MAX, 0xffff) < NO_KEY);
+        }
     }
 
     #[test]

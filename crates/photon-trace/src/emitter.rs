@@ -248,6 +248,23 @@ impl Emission<'_> {
         }
     }
 
+    /// Photon `k`'s light plan (its index in [`Emitter::lights`]) and, with the R2 sequence,
+    /// its point of the unit square in 64-bit fixed point (what [`Emission::emit`] maps to a
+    /// direction), without emitting it; None for a photon beyond the run, or with the random
+    /// sequence (whose point comes from the photon's generator).
+    #[inline]
+    pub fn point(&self, k: u64) -> Option<(usize, [u64; 2])> {
+        if self.emitter.sequence != Sequence::R2 {
+            return None;
+        }
+        let i = self
+            .emitter
+            .lights
+            .iter()
+            .position(|p| p.range.contains(&k))?;
+        Some((i, self.sequences[i].bits(k)))
+    }
+
     /// Photon `k` (None when its light has nothing to aim at). With the random sequence,
     /// consumes the first draws of `rng` (photon `k`'s generator).
     #[inline]

@@ -192,9 +192,11 @@ pub fn trace_batch(
 /// light has nothing to aim at).
 type Emitted = Option<(EmittedPhoton, PhotonRng)>;
 
-/// Blocks of at most [`BATCH`] photons, emitted in photon order, traced in [`coherent`] order
-/// (by light and direction, which keeps consecutive rays in the same part of the BVH), the
-/// fates put back in photon order. The buffers are kept from one block to the next.
+/// Blocks of at most [`BATCH`] photons traced in [`coherent`] order (by light and point of
+/// the square or direction, which keeps consecutive rays in the same part of the BVH), the
+/// fates put back in photon order: keyed by their numbers and emitted as they are traced
+/// ([`keyed_by_point`]), or emitted in photon order first and keyed by direction. The buffers
+/// are kept from one block to the next.
 ///
 /// Coherence pays where the triangles do not fit the core's L1 cache: 2 threads, 1e6 photons,
 /// against photon order (`scripts/bench-baseline`, with the first coherent order, by a
@@ -206,8 +208,8 @@ type Emitted = Option<(EmittedPhoton, PhotonRng)>;
 /// [`COHERENT_TRIANGLES`] triangles are traced in photon order.
 ///
 /// A block's sort and its fates' return to photon order are serial (0.18 s of 1.39 s on
-/// `ring`, 4e6 photons, two threads), so the blocks are pipelined: the next block is emitted
-/// and sorted while this one is traced, and a thread that finishes one stage's tasks takes
+/// `ring`, 4e6 photons, two threads), so the blocks are pipelined: the next block is keyed
+/// (or emitted) and sorted while this one is traced, and a thread that finishes one stage's tasks takes
 /// the other's. Wall time on two threads, alternating runs: `ring` 0.92x to 0.98x (medians
 /// of 6 to 10 rounds), `sphere` 0.99x, for one more block's buffers (peak RSS +5.5 MiB on
 /// `ring`). The main thread's writing had already filled part of the idle time. The fates'
@@ -257,14 +259,34 @@ fn on_huge_pages<T>(n: usize) -> Vec<T> {
     v
 }
 
-/// A block emitted and in coherent order.
+/// Triangles below which a scene whose lights aim through projection maps is traced in the
+/// order of its photons' points of the square ([`coherent::point_key`]): 512 KiB of triangle
+/// records, the core's L2 cache.
+pub const POINT_ORDER_TRIANGLES: usize = 1 << 13;
+
+/// Whether a block's photons are keyed by their points of the square and emitted when traced
+/// (the R2 sequence), rather than emitted first and keyed by direction. A light that mixes a
+/// projection map with its cones draws the same direction from two parts of the square, so
+/// the point order parts photons that the direction order keeps together; that costs little
+/// while the triangles stay in the L2 cache, and the emitted records cost more: against the
+/// direction order, `ring` (3074 triangles, a map) 0.958x the CPU time (12 paired rounds),
+/// `sphere` (65k, no map) 0.955x, but `cognac` (131k, a map) 1.067x.
+fn keyed_by_point(scene: &Scene, emitter: &Emitter) -> bool {
+    emitter.sequence == Sequence::R2
+        && (scene.triangle_count() < POINT_ORDER_TRIANGLES
+            || emitter.lights.iter().all(|l| l.aim.map().is_none()))
+}
+
+/// A block in coherent order.
 #[derive(Default)]
 struct Prepared {
     /// Its photons (None before the first block).
     range: Option<Range<u64>>,
-    /// What each photon's light emits, and its random stream after emission.
+    /// What each photon's light emits, and its random stream after emission; empty when the
+    /// photons are keyed by point ([`keyed_by_point`]) and emitted when traced.
     emitted: Vec<Emitted>,
-    /// The emitted photons' [`coherent::key`]s, sorted, and the sort's scratch.
+    /// The photons' [`coherent::point_key`]s (or the emitted photons' [`coherent::key`]s),
+    /// sorted, and the sort's scratch.
     order: Vec<u64>,
     spare: Vec<u64>,
 }
@@ -279,7 +301,7 @@ impl Prepared {
         }
     }
 
-    /// Emits the shard's photons `range` and sorts them into coherent order.
+    /// Keys (or emits) the shard's photons `range` and sorts them into coherent order.
     fn prepare(
         &mut self,
         scene: &Scene,
@@ -290,6 +312,24 @@ impl Prepared {
     ) {
         let photons = (range.end - range.start) as usize;
         let emission = emitter.seeded(seed);
+        if keyed_by_point(scene, emitter) {
+            // Keyed by their points of the square alone, and emitted when traced.
+            self.emitted.clear();
+            self.order.clear();
+            let keys = (0..photons)
+                .into_par_iter()
+                .with_min_len(TASK as usize)
+                .map(|i| {
+                    let k = shard.global(range.start + i as u64);
+                    // Every photon of the run has a light: the fallback is never taken.
+                    let (light, point) = emission.point(k).unwrap_or((usize::MAX, [0; 2]));
+                    coherent::point_key(light, point, i)
+                });
+            self.order.par_extend(keys);
+            coherent::sort(&mut self.order, &mut self.spare);
+            self.range = Some(range);
+            return;
+        }
         // Each photon's key is made as it is emitted, in parallel: made afterwards, in one
         // pass over the block's records, it was a serial millisecond a block on `ring`.
         (0..photons)
@@ -355,7 +395,7 @@ impl<T: Copy + Send> Blocks<T> {
         let (counts, ()) = rayon::join(
             || {
                 trace_prepared(
-                    scene, emitter, ready, photons, traced, slots, keep, parts, out,
+                    scene, emitter, seed, shard, ready, photons, traced, slots, keep, parts, out,
                 )
             },
             || {
@@ -376,6 +416,8 @@ impl<T: Copy + Send> Blocks<T> {
 fn trace_prepared<T: Copy + Send>(
     scene: &Scene,
     emitter: &Emitter,
+    seed: u64,
+    shard: Shard,
     block: &Prepared,
     photons: usize,
     traced: &mut Vec<Fate>,
@@ -389,6 +431,29 @@ fn trace_prepared<T: Copy + Send>(
     slots.clear();
     slots.resize_with(photons, || AtomicU32::new(NOT_TRACED));
     let places: &[AtomicU32] = slots;
+    if block.emitted.is_empty() {
+        // Keyed by point: each photon emitted here, in the order it is traced, in which the
+        // emission's tables are read in order too (no prefetch needed).
+        let emission = emitter.seeded(seed);
+        let start = block.range.as_ref().map_or(0, |r| r.start);
+        order
+            .par_iter()
+            .enumerate()
+            .with_min_len(TASK as usize)
+            .map(|(j, &key)| {
+                let i = coherent::place(key);
+                places[i].store(j as u32, Ordering::Relaxed);
+                let k = shard.global(start + i as u64);
+                let mut rng = PhotonRng::new(seed, k);
+                match emission.emit(scene, k, &mut rng) {
+                    Some(e) => trace_emitted(scene, emitter, &e, &mut rng, mirrors),
+                    // Its light has nothing to aim at: absorbed, as in `trace_range`.
+                    None => Fate::Absorbed,
+                }
+            })
+            .collect_into_vec(traced);
+        return in_photon_order_of(traced, places, keep, parts, out);
+    }
     order
         .par_iter()
         .enumerate()

@@ -52,11 +52,15 @@ fn glass_and_mirror(stacks: u32) -> Scene {
 
 #[test]
 fn coherent_batches_trace_exactly_what_photon_order_does() {
-    // Large enough to be traced in coherent order, and small (traced in photon order).
-    for stacks in [100, 12] {
+    // Traced in coherent order (40k triangles; 3.6k, whose R2 photons are keyed by their
+    // points of the square and emitted when traced), and in photon order (small).
+    for stacks in [100, 30, 12] {
         let s = glass_and_mirror(stacks);
-        let coherent = s.triangle_count() >= photon_trace::run::COHERENT_TRIANGLES;
-        assert_eq!(coherent, stacks == 100, "{} triangles", s.triangle_count());
+        let n = s.triangle_count();
+        let coherent = n >= photon_trace::run::COHERENT_TRIANGLES;
+        assert_eq!(coherent, stacks >= 30, "{n} triangles");
+        let by_point = n < photon_trace::run::POINT_ORDER_TRIANGLES;
+        assert_eq!(by_point, stacks <= 30, "{n} triangles");
         same_photons(&s);
     }
 }
