@@ -12,7 +12,7 @@ use rayon::prelude::*;
 use scene::Scene;
 
 use crate::coherent;
-use crate::emitter::{Aiming, EmittedPhoton, Emitter};
+use crate::emitter::{Aiming, Emission, EmittedPhoton, Emitter};
 use crate::rng::PhotonRng;
 use crate::sequence::Sequence;
 use crate::shard::Shard;
@@ -73,15 +73,28 @@ fn trace_range_keeping<T>(
         // step of the next ones' prefetch.
         emission.prefetch(shard.global(j + 2), shard.global(j + 1));
         counts.emitted += 1;
-        let mut rng = PhotonRng::new(seed, k);
-        let Some(e) = emission.emit(scene, k, &mut rng) else {
-            counts.absorbed += 1;
-            continue;
-        };
-        let fate = trace_emitted(scene, emitter, &e, &mut rng, mirrors);
+        let fate = emit_and_trace(scene, emitter, &emission, seed, k, mirrors);
         tally(&mut counts, fate, keep, out);
     }
     counts
+}
+
+/// Emits photon `k` of the run of `seed` and traces it; absorbed when its light has nothing
+/// to aim at. `mirrors`: [`Scene::mirrors_only`].
+#[inline]
+fn emit_and_trace(
+    scene: &Scene,
+    emitter: &Emitter,
+    emission: &Emission<'_>,
+    seed: u64,
+    k: u64,
+    mirrors: bool,
+) -> Fate {
+    let mut rng = PhotonRng::new(seed, k);
+    match emission.emit(scene, k, &mut rng) {
+        Some(e) => trace_emitted(scene, emitter, &e, &mut rng, mirrors),
+        None => Fate::Absorbed,
+    }
 }
 
 /// Traces an emitted photon, its first hit through its light's buffer where it has one;
@@ -210,8 +223,8 @@ type Emitted = Option<(EmittedPhoton, PhotonRng)>;
 /// A block's sort and its fates' return to photon order are serial (0.18 s of 1.39 s on
 /// `ring`, 4e6 photons, two threads), so the blocks are pipelined: the next block is keyed
 /// (or emitted) and sorted while this one is traced, and a thread that finishes one stage's
-/// tasks takes the other's. Wall time on two threads, alternating runs: `ring` 0.92x to 0.98x (medians
-/// of 6 to 10 rounds), `sphere` 0.99x, for one more block's buffers (peak RSS +5.5 MiB on
+/// tasks takes the other's. Wall time on two threads, alternating runs: `ring` 0.92x to
+/// 0.98x (medians of 6 to 10 rounds), `sphere` 0.99x, for one more block's buffers (peak RSS +5.5 MiB on
 /// `ring`). The main thread's writing had already filled part of the idle time. The fates'
 /// return to photon order runs in parallel parts (see [`in_photon_order_of`]). A `Blocks`
 /// serves one run (one scene, emitter, seed and shard): a prepared block is known by its range
@@ -282,8 +295,10 @@ fn keyed_by_point(scene: &Scene, emitter: &Emitter) -> bool {
 struct Prepared {
     /// Its photons (None before the first block).
     range: Option<Range<u64>>,
-    /// What each photon's light emits, and its random stream after emission; empty when the
-    /// photons are keyed by point ([`keyed_by_point`]) and emitted when traced.
+    /// Keyed by point ([`keyed_by_point`]): emitted when traced.
+    by_point: bool,
+    /// What each photon's light emits, and its random stream after emission (empty when
+    /// keyed by point).
     emitted: Vec<Emitted>,
     /// The photons' [`coherent::point_key`]s (or the emitted photons' [`coherent::key`]s),
     /// sorted, and the sort's scratch.
@@ -295,6 +310,7 @@ impl Prepared {
     fn with_capacity(photons: usize) -> Prepared {
         Prepared {
             range: None,
+            by_point: false,
             emitted: on_huge_pages(photons),
             order: Vec::with_capacity(photons),
             spare: Vec::with_capacity(photons),
@@ -314,6 +330,7 @@ impl Prepared {
         let emission = emitter.seeded(seed);
         if keyed_by_point(scene, emitter) {
             // Keyed by their points of the square alone, and emitted when traced.
+            self.by_point = true;
             self.emitted.clear();
             self.order.clear();
             let keys = (0..photons)
@@ -330,6 +347,7 @@ impl Prepared {
             self.range = Some(range);
             return;
         }
+        self.by_point = false;
         // Each photon's key is made as it is emitted, in parallel: made afterwards, in one
         // pass over the block's records, it was a serial millisecond a block on `ring`.
         (0..photons)
@@ -431,7 +449,7 @@ fn trace_prepared<T: Copy + Send>(
     slots.clear();
     slots.resize_with(photons, || AtomicU32::new(NOT_TRACED));
     let places: &[AtomicU32] = slots;
-    if block.emitted.is_empty() {
+    if block.by_point {
         // Keyed by point: each photon emitted here, in the order it is traced, in which the
         // emission's tables are read in order too (no prefetch needed).
         let emission = emitter.seeded(seed);
@@ -444,12 +462,7 @@ fn trace_prepared<T: Copy + Send>(
                 let i = coherent::place(key);
                 places[i].store(j as u32, Ordering::Relaxed);
                 let k = shard.global(start + i as u64);
-                let mut rng = PhotonRng::new(seed, k);
-                match emission.emit(scene, k, &mut rng) {
-                    Some(e) => trace_emitted(scene, emitter, &e, &mut rng, mirrors),
-                    // Its light has nothing to aim at: absorbed, as in `trace_range`.
-                    None => Fate::Absorbed,
-                }
+                emit_and_trace(scene, emitter, &emission, seed, k, mirrors)
             })
             .collect_into_vec(traced);
         return in_photon_order_of(traced, places, keep, parts, out);

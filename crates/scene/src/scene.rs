@@ -341,9 +341,7 @@ impl Scene {
         buffer: &LightBuffer,
         ray: &Ray,
     ) -> Option<Option<(u32, f32, bvh::Barycentric)>> {
-        // A spawned ray's triangle is left out by the BVH query alone (it never starts at the
-        // light anyway).
-        if ray.origin != buffer.origin() || ray.leaving != crate::ray::LEAVES_NONE {
+        if !leaves_light(buffer, ray) {
             return None;
         }
         let g = &self.geometry;
@@ -393,15 +391,14 @@ impl Scene {
 
     /// Whether the closest hit of `ray` is specular: [`Scene::material_seen_from`], but a ray
     /// from `buffer`'s light whose cell of the buffer holds no specular triangle is answered
-    /// without a triangle test. The projection map's probes are mostly such rays (on `ring`,
-    /// nine in ten see only the floor), and cost about 70 ns each through the buffer.
+    /// without a triangle test. The projection map's probes are mostly such rays (85% of
+    /// `ring`'s, which see only the floor): its emitter's set-up 8.7-9.2 -> 8.1-8.2 ms.
     pub fn sees_specular_from(&self, buffer: Option<&LightBuffer>, ray: &Ray) -> bool {
         let g = &self.geometry;
         let specular =
             |id: u32| self.materials[g.triangles[id as usize].material as usize].is_specular();
         if let Some(b) = buffer
-            && ray.origin == b.origin()
-            && ray.leaving == crate::ray::LEAVES_NONE
+            && leaves_light(b, ray)
             && b.any_in_cell(ray.direction, specular) == Some(false)
         {
             return false;
@@ -595,6 +592,14 @@ fn specular_objects(tris: &[TriangleDesc], materials: &[Material]) -> Vec<Specul
         }
     }
     out
+}
+
+/// Whether `ray` leaves `buffer`'s light, as the buffer's queries need: from its origin, and
+/// not a spawned ray (whose triangle only the BVH query leaves out; it never starts at the
+/// light anyway).
+#[inline(always)]
+fn leaves_light(buffer: &LightBuffer, ray: &Ray) -> bool {
+    ray.origin == buffer.origin() && ray.leaving == crate::ray::LEAVES_NONE
 }
 
 #[cfg(test)]
