@@ -5,8 +5,10 @@
 //! faces of a cube around the light that the cone reaches.
 //!
 //! Every photon's first ray leaves its light, so its closest hit is the closest of its cell's
-//! list: tested in order of the triangles' distance from the light, it stops at the first
-//! triangle that lies beyond the closest hit found, without a BVH traversal. The lists are
+//! list: tested in order of a lower bound of each triangle's hits through the cell (its
+//! distance from the light, or for a triangle spanning many cells the distance of its plane
+//! along the cell's directions, where larger), it stops at the first triangle bounded beyond
+//! the closest hit found, without a BVH traversal. The lists are
 //! conservative (each cell's frustum is widened by [`WIDEN`], far more than the rounding of the
 //! projection and of the triangle test), so the hit is the one the BVH finds: the same
 //! watertight test on the same triangles, ties to the lowest index. Directions outside a
@@ -40,6 +42,12 @@ pub const RESOLUTION: u32 = 256;
 /// instructions against 251M) and lists four times as many.
 pub const CUBE_RESOLUTION: u32 = 128;
 
+/// Triangles whose box on a grid spans more cells than this are bounded by their planes in
+/// each cell (see `LightBuffer::build`); smaller ones, whose distance bounds each of their cells
+/// about as well, by their distance alone, which keeps their entries in order without a sort.
+/// On `sphere` only the floor is wider (its 65k sphere triangles span about 9 cells each).
+const PLANE_CELLS: u32 = 16;
+
 /// No face: the slot of a cube face the cone does not reach.
 const NO_FACE: u32 = u32::MAX;
 
@@ -51,8 +59,8 @@ const MAX_ENTRIES: usize = 1 << 24;
 /// hit distances (which carry the direction's length, 1 within 1e-7, and the test's rounding).
 const NEAR_MARGIN: f64 = 1e-4;
 
-/// A cell's list entry: a triangle (index in BVH order) and a lower bound of its distance
-/// from the light in BVH units.
+/// A cell's list entry: a triangle (index in BVH order) and a lower bound of the distance of
+/// its hits through the cell from the light, in BVH units.
 #[derive(Clone, Copy, Debug)]
 struct Entry {
     near: f32,
@@ -141,11 +149,7 @@ impl LightBuffer {
             // A little wider than the cone, so its edge directions fall inside the grid.
             let sin = (1.0 - cos_half_angle * cos_half_angle).max(0.0).sqrt();
             let extent = ((sin / cos_half_angle) * 1.01 + 1e-3) as f32;
-            let grid = Grid {
-                frame,
-                extent: extent as f64,
-                r: RESOLUTION,
-            };
+            let grid = Grid::new(frame, extent as f64, RESOLUTION);
             (extent, RESOLUTION, vec![grid], None)
         } else {
             let r = CUBE_RESOLUTION;
@@ -166,49 +170,61 @@ impl LightBuffer {
                     continue;
                 }
                 *slot = grids.len() as u32 * r * r;
-                grids.push(Grid {
-                    frame: face_frame(frame, face),
-                    extent: 1.0,
-                    r,
-                });
+                grids.push(Grid::new(face_frame(frame, face), 1.0, r));
             }
             (1.0, r, grids, Some(slots))
         };
-        // Nearest first (non-negative floats order as their bits), then by index: a cell's
-        // list is the triangles covering it in this order.
+        // The triangles nearest first (non-negative floats order as their bits), then by index:
+        // the order of each cell's list below.
         let mut order: Vec<(u32, u32)> = triangles
             .par_iter()
             .enumerate()
             .map(|(i, t)| {
                 let p = [0, 1, 2].map(|k| t.tri.vertex(k).as_dvec3() - light);
-                let near = (distance_to_triangle(p) * (1.0 - NEAR_MARGIN)) as f32;
-                // NaN or a negative zero would sort last and be skipped: test such a one first.
-                let near = if near > 0.0 { near } else { 0.0 };
-                (near.to_bits(), i as u32)
+                (lowered(distance_to_triangle(p)).to_bits(), i as u32)
             })
             .collect();
         order.par_sort_unstable();
-        // In chunks of ranks, each chunk's cells in one vector (a vector a triangle was a third
-        // of the set-up in allocations).
+        // Each (cell, triangle) pair with a lower bound of the triangle's hits through the cell:
+        // its distance from the light, or for a triangle spanning many cells the larger of that
+        // and the distance of its plane along the cell's directions (far the larger for a
+        // triangle seen at an angle or off to the side of the cell: ring's wall strips, each
+        // about as near as the one hit; the floor behind the sphere). In chunks of triangles,
+        // each chunk's pairs in two vectors, those of the triangles' distances and those of
+        // planes (a vector a triangle was a third of the set-up in allocations).
         let total = AtomicUsize::new(0);
-        let chunks: Vec<Vec<(u32, u32)>> = order
-            .par_chunks(1024)
-            .enumerate()
-            .map(|(c, chunk)| {
-                let mut out = Vec::with_capacity(4 * chunk.len());
-                for (k, &(_, i)) in chunk.iter().enumerate() {
+        // Chunks of 64 to 1024 triangles, 64 chunks where that allows (ring's 3k triangles were
+        // three chunks of 1024, their work mostly in the first: the near wall; 5 -> 3.6 ms).
+        let size = (triangles.len() / 64).clamp(64, 1024);
+        let chunks: Vec<[Vec<(u32, u32, u32)>; 2]> = order
+            .par_chunks(size)
+            .map(|chunk| {
+                let mut out = [Vec::with_capacity(4 * chunk.len()), Vec::new()];
+                for &(near, triangle) in chunk {
                     if total.load(Ordering::Relaxed) > MAX_ENTRIES {
                         break;
                     }
-                    let rank = (c * 1024 + k) as u32;
-                    let t = &triangles[i as usize];
+                    let t = &triangles[triangle as usize];
                     let p = [0, 1, 2].map(|k| t.tri.vertex(k).as_dvec3() - light);
-                    let before = out.len();
+                    let mut plane = None;
+                    let before = out[0].len() + out[1].len();
                     for (g, grid) in grids.iter().enumerate() {
                         let first = g as u32 * r * r;
-                        grid.covered_cells(p, |cell| out.push((first + cell, rank)));
+                        grid.covered_cells(p, |row, cols, wide| {
+                            if !wide {
+                                let cells = cols.map(|col| (first + row * r + col, near, triangle));
+                                out[0].extend(cells);
+                                return;
+                            }
+                            let near = f32::from_bits(near);
+                            let plane = plane.get_or_insert_with(|| Plane::of(p));
+                            grid.plane_bounds(plane, row, cols, |col, bound| {
+                                let near = near.max(lowered(bound)).to_bits();
+                                out[1].push((first + row * r + col, near, triangle));
+                            });
+                        });
                     }
-                    total.fetch_add(out.len() - before, Ordering::Relaxed);
+                    total.fetch_add(out[0].len() + out[1].len() - before, Ordering::Relaxed);
                 }
                 out
             })
@@ -216,12 +232,17 @@ impl LightBuffer {
         if total.into_inner() > MAX_ENTRIES {
             return None;
         }
-        let covered = || chunks.iter().flatten();
-        // A counting sort by cell keeps each cell's entries in the order above.
+        // A counting sort by cell, each cell's list nearest first (non-negative floats order
+        // as their bits), then by index: the pairs bounded by triangles' distances come in that
+        // order, those bounded by planes are inserted among them. (Loops over the chunks, not
+        // a flattened iterator: that one took 8M more instructions on `sphere`, in the serial
+        // part of the set-up.)
         let count = grids.len() * (r as usize) * (r as usize);
         let mut start = vec![0u32; count + 1];
-        for &(c, _) in covered() {
-            start[c as usize + 1] += 1;
+        for part in chunks.iter().flatten() {
+            for &(c, _, _) in part {
+                start[c as usize + 1] += 1;
+            }
         }
         for c in 0..count {
             start[c + 1] += start[c];
@@ -234,13 +255,30 @@ impl LightBuffer {
             };
             start[count] as usize
         ];
-        for &(c, rank) in covered() {
-            let (near, triangle) = order[rank as usize];
-            entries[next[c as usize] as usize] = Entry {
-                near: f32::from_bits(near),
-                triangle,
-            };
-            next[c as usize] += 1;
+        for chunk in &chunks {
+            for &(c, near, triangle) in &chunk[0] {
+                entries[next[c as usize] as usize] = Entry {
+                    near: f32::from_bits(near),
+                    triangle,
+                };
+                next[c as usize] += 1;
+            }
+        }
+        let key = |e: &Entry| (e.near.to_bits(), e.triangle);
+        for chunk in &chunks {
+            for &(c, near, triangle) in &chunk[1] {
+                let e = Entry {
+                    near: f32::from_bits(near),
+                    triangle,
+                };
+                let (first, mut at) = (start[c as usize] as usize, next[c as usize] as usize);
+                while at > first && key(&entries[at - 1]) > key(&e) {
+                    entries[at] = entries[at - 1];
+                    at -= 1;
+                }
+                entries[at] = e;
+                next[c as usize] += 1;
+            }
         }
         Some(LightBuffer {
             origin,
@@ -359,17 +397,104 @@ fn face_frame([u, v, w]: [DVec3; 3], face: usize) -> [DVec3; 3] {
     }
 }
 
+/// How far below `distance` a hit may lie (see [`NEAR_MARGIN`]), as an entry's bound: 0 (tested
+/// first) for a negative or non-finite value.
+fn lowered(distance: f64) -> f32 {
+    let near = (distance * (1.0 - NEAR_MARGIN)) as f32;
+    if near > 0.0 && near.is_finite() {
+        near
+    } else {
+        0.0
+    }
+}
+
+/// A triangle's plane relative to the light: unit normal and distance (0 and 0 for a
+/// degenerate triangle, whose bound is then its distance alone).
+struct Plane {
+    normal: DVec3,
+    distance: f64,
+}
+
+impl Plane {
+    fn of([a, b, c]: [DVec3; 3]) -> Plane {
+        let normal = (b - a).cross(c - a).normalize_or_zero();
+        let distance = normal.dot(a).abs();
+        if distance.is_finite() {
+            Plane { normal, distance }
+        } else {
+            Plane {
+                normal: DVec3::ZERO,
+                distance: 0.0,
+            }
+        }
+    }
+}
+
 /// The grid of a buffer while it is built, in f64.
 struct Grid {
     frame: [DVec3; 3],
     extent: f64,
     r: u32,
+    /// A cell's side in tangents.
+    step: f64,
 }
 
 impl Grid {
-    /// Calls `add` with every cell whose widened frustum the triangle `p` (relative to the
-    /// light) may meet.
-    fn covered_cells(&self, p: [DVec3; 3], mut add: impl FnMut(u32)) {
+    fn new(frame: [DVec3; 3], extent: f64, r: u32) -> Grid {
+        Grid {
+            frame,
+            extent,
+            r,
+            step: 2.0 * extent / r as f64,
+        }
+    }
+
+    /// Calls `add(col, bound)` for the cells `cols` of row `row`, `bound` a lower bound of the
+    /// distance from the light at which a ray through the cell (widened) meets `plane`. A point
+    /// of the plane along direction a u + b v + w (tangents a, b) is at distance
+    /// d |(a, b, 1)| / |n . (a, b, 1)|: bounded by the least length over the row's span of
+    /// cells over the largest |n . (a, b, 1)| over the cell (linear: at a corner).
+    fn plane_bounds(
+        &self,
+        plane: &Plane,
+        row: u32,
+        cols: std::ops::RangeInclusive<u32>,
+        mut add: impl FnMut(u32, f64),
+    ) {
+        let (step, half) = (self.step, 0.5 * self.step + WIDEN);
+        let centre = |i: u32| (i as f64 + 0.5) * step - self.extent;
+        // The least square of a coordinate over [c0 - half, c1 + half].
+        let least = |c0: f64, c1: f64| {
+            let (lo, hi) = (c0 - half, c1 + half);
+            if lo > 0.0 {
+                lo * lo
+            } else if hi < 0.0 {
+                hi * hi
+            } else {
+                0.0
+            }
+        };
+        let (b, n) = (centre(row), plane.normal);
+        let (from, to) = (*cols.start(), *cols.end());
+        let length = (1.0 + least(b, b) + least(centre(from), centre(to))).sqrt();
+        let f = &self.frame;
+        let (nu, nv, nw) = (n.dot(f[0]), n.dot(f[1]), n.dot(f[2]));
+        let spread = (nu.abs() + nv.abs()) * half;
+        let at_row = nv * b + nw;
+        for col in cols {
+            let most = (nu * centre(col) + at_row).abs() + spread;
+            add(col, plane.distance * length / most);
+        }
+    }
+
+    /// Calls `add(row, columns, wide)` with the cells, row by row, whose widened frustum the
+    /// triangle `p` (relative to the light) may meet; `wide`: their box holds more than
+    /// [`PLANE_CELLS`] cells.
+    fn covered_cells(
+        &self,
+        p: [DVec3; 3],
+        mut add: impl FnMut(u32, std::ops::RangeInclusive<u32>, bool),
+    ) {
         let f = &self.frame;
         let local = p.map(|q| DVec3::new(q.dot(f[0]), q.dot(f[1]), q.dot(f[2])));
         let mut poly = Polygon {
@@ -412,10 +537,11 @@ impl Grid {
             )
         };
         let rf = self.r as f64;
-        let step = 2.0 * self.extent / rf;
+        let step = self.step;
         let index = |x: f64| ((x + self.extent) / step).floor().clamp(0.0, rf - 1.0) as u32;
         let (c0, c1) = (index(lo.x - WIDEN), index(hi.x + WIDEN));
         let (r0, r1) = (index(lo.y - WIDEN), index(hi.y + WIDEN));
+        let wide = (c1 - c0 + 1) * (r1 - r0 + 1) > PLANE_CELLS;
         for row in r0..=r1 {
             // The widened cells of a row that the polygon meets are those whose x-range meets
             // that of the polygon's part inside the row's widened band: a convex piece, and the
@@ -430,9 +556,7 @@ impl Grid {
                     None => (c0, c1),
                 }
             };
-            for col in from..=to {
-                add(row * self.r + col);
-            }
+            add(row, from..=to, wide);
         }
     }
 }

@@ -243,3 +243,62 @@ fn non_finite_directions_are_ordinary_inputs() {
         assert!(same(through(&s, &b, &ray), s.intersect_uncoloured(&ray)));
     }
 }
+
+/// `ring`'s geometry: a light just inside a wall of long thin strips, which it sees at every
+/// angle from head-on to grazing, over a floor. Each cell bounds a wide triangle's hits by its
+/// plane along the cell's directions: it must never bound them above the hit.
+#[test]
+fn a_wall_of_strips_around_the_light_gives_the_bvh_hits() {
+    let light = Vec3::new(-0.9, 0.5, 0.0);
+    let segments = 256;
+    let mut tris = Vec::new();
+    for i in 0..segments {
+        let a = |k: u32| std::f32::consts::TAU * k as f32 / segments as f32;
+        let p = |k: u32, y: f32| Vec3::new(a(k).cos(), y, a(k).sin());
+        let n = -Vec3::new(
+            a(i).cos() + a(i + 1).cos(),
+            0.0,
+            a(i).sin() + a(i + 1).sin(),
+        );
+        tris.extend(test_kit::scenes::quad(
+            [p(i, 0.0), p(i + 1, 0.0), p(i + 1, 0.4), p(i, 0.4)],
+            n.normalize(),
+            1,
+            1,
+        ));
+    }
+    tris.extend(test_kit::scenes::floor(2.0, 0.0, 0));
+    let s = test_kit::scenes::scene(
+        tris,
+        vec![
+            Material::Lambert { albedo: Vec3::ONE },
+            Material::Mirror {
+                reflectance: Vec3::splat(0.9),
+            },
+        ],
+        vec![point_light(light, 1.0)],
+        vec![],
+    );
+    let b = s.light_buffer(light, -Vec3::Y, -1.0).expect("a cube");
+    let check = |d: Vec3| {
+        let ray = Ray::new(light, d);
+        assert!(
+            same(through(&s, &b, &ray), s.intersect_uncoloured(&ray)),
+            "direction {d}"
+        );
+    };
+    let mut rng = Rng(13);
+    for _ in 0..40_000 {
+        check(rng.dir());
+    }
+    let mut rays = 0;
+    for p in s.triangle_positions() {
+        for q in [p[0], p[1], p[2], 0.5 * (p[0] + p[1]), 0.5 * (p[1] + p[2])] {
+            for nudge in [0.0, 1e-6, -1e-6] {
+                check((q - light + Vec3::splat(nudge)).normalize());
+                rays += 1;
+            }
+        }
+    }
+    assert!(rays > 7_000);
+}
