@@ -45,7 +45,9 @@ pub const CUBE_RESOLUTION: u32 = 128;
 /// Triangles whose box on a grid spans more cells than this are bounded by their planes in
 /// each cell (see `LightBuffer::build`); smaller ones, whose distance bounds each of their cells
 /// about as well, by their distance alone, which keeps their entries in order without a sort.
-/// On `sphere` only the floor is wider (its 65k sphere triangles span about 9 cells each).
+/// On `sphere` the wider ones hold 148k of the 568k entries, the floor's two most of them; on
+/// `ring` nearly all (its wall strips and floor); the first rays' tests are as few as with
+/// every triangle bounded by its plane (ring 3.343 against 3.325, sphere 3.614 both).
 const PLANE_CELLS: u32 = 16;
 
 /// No face: the slot of a cube face the cone does not reach.
