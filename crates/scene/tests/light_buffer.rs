@@ -3,7 +3,7 @@
 use glam::Vec3;
 use scene::{Hit, LightBuffer, Material, Ray, Scene};
 use test_kit::Rng;
-use test_kit::scenes::{glass_sphere_on_floor, point_light};
+use test_kit::scenes::{floor, glass_sphere_on_floor, point_light, quad, scene};
 
 const LIGHT: Vec3 = Vec3::new(0.3, 4.0, -0.2);
 
@@ -260,15 +260,15 @@ fn a_wall_of_strips_around_the_light_gives_the_bvh_hits() {
             0.0,
             a(i).sin() + a(i + 1).sin(),
         );
-        tris.extend(test_kit::scenes::quad(
+        tris.extend(quad(
             [p(i, 0.0), p(i + 1, 0.0), p(i + 1, 0.4), p(i, 0.4)],
             n.normalize(),
             1,
             1,
         ));
     }
-    tris.extend(test_kit::scenes::floor(2.0, 0.0, 0));
-    let s = test_kit::scenes::scene(
+    tris.extend(floor(2.0, 0.0, 0));
+    let s = scene(
         tris,
         vec![
             Material::Lambert { albedo: Vec3::ONE },
