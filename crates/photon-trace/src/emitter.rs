@@ -154,12 +154,14 @@ impl Emitter {
                 let worth = n >= BUFFER_MIN_PHOTONS
                     && n >= BUFFER_PHOTONS_PER_TRIANGLE * triangles as u64
                     && triangles >= crate::run::COHERENT_TRIANGLES;
-                let buffer = bounding_cone(aim.cones())
+                let bound = bounding_cone(aim.cones());
+                let buffer = bound
                     .filter(|_| worth)
                     .and_then(|(axis, cos)| scene.light_buffer(light.position, axis, cos));
                 if aiming == Aiming::Projected && n > 0 {
-                    // The map's probes leave the light too: through its buffer, the same hits.
-                    let map = ProjectionMap::build(MAP_ROWS, 2 * MAP_ROWS, |d| {
+                    // The map's probes leave the light too: through its buffer, the same hits;
+                    // none where no cone reaches.
+                    let map = ProjectionMap::build_within(MAP_ROWS, 2 * MAP_ROWS, bound, |d| {
                         aim.contains(d)
                             && light.radiant_intensity(d).max_element() > 0.0
                             && scene

@@ -50,11 +50,29 @@ impl ProjectionMap {
         cols: u32,
         sees_specular: impl Fn(Vec3) -> bool + Sync,
     ) -> Option<ProjectionMap> {
+        ProjectionMap::build_within(rows, cols, None, sees_specular)
+    }
+
+    /// [`ProjectionMap::build`] for a `sees_specular` that holds only inside the cone `within`
+    /// (unit axis, cosine of the half-angle): rows of cells that lie wholly outside it are not
+    /// probed (the same map).
+    pub fn build_within(
+        rows: u32,
+        cols: u32,
+        within: Option<(Vec3, f64)>,
+        sees_specular: impl Fn(Vec3) -> bool + Sync,
+    ) -> Option<ProjectionMap> {
         let cells = rows * cols;
         let probes = Probes::new(rows, cols);
+        let probed: Vec<bool> = (0..rows)
+            .map(|r| within.is_none_or(|(axis, cos)| band_may_meet(rows, r, axis, cos)))
+            .collect();
         let hit: Vec<bool> = (0..cells)
             .into_par_iter()
-            .map(|c| (0..STRATA * STRATA).any(|s| sees_specular(probes.direction(c, s))))
+            .map(|c| {
+                probed[(c / cols) as usize]
+                    && (0..STRATA * STRATA).any(|s| sees_specular(probes.direction(c, s)))
+            })
             .collect();
         let mut mask = vec![0u64; (cells as usize).div_ceil(64)];
         let mut mark = |r: i64, c: i64| {
@@ -284,6 +302,25 @@ fn row_height(rows: u32, r: u32, u: f32) -> (f32, f32) {
     (z, (1.0 - z * z).max(0.0).sqrt())
 }
 
+/// Whether a direction of row `r`'s band of z (widened past the probes' rounding) may lie in
+/// the cone around the unit `axis` of half-angle cosine `cos`. Over the band, axis . d at the
+/// best phi is cos(theta - theta_axis), largest where theta is nearest the axis's: 1 when the
+/// axis's z is in the band, else at the nearer edge.
+fn band_may_meet(rows: u32, r: u32, axis: Vec3, cos: f64) -> bool {
+    const MARGIN: f64 = 1e-4;
+    let a = axis.as_dvec3();
+    let h = 2.0 / rows as f64;
+    let (lo, hi) = (1.0 - (r + 1) as f64 * h - 1e-6, 1.0 - r as f64 * h + 1e-6);
+    let (lo, hi) = (lo.max(-1.0), hi.min(1.0));
+    if (lo..=hi).contains(&a.z) || cos.is_nan() || cos <= -1.0 {
+        return true;
+    }
+    let rho = (a.x * a.x + a.y * a.y).sqrt();
+    let at = |z: f64| rho * (1.0 - z * z).max(0.0).sqrt() + a.z * z;
+    let z = if a.z > hi { hi } else { lo };
+    at(z) >= cos - MARGIN
+}
+
 /// phi at `v` in [0, 1) across column `col`.
 #[inline]
 fn column_angle(cols: u32, col: u32, v: f32) -> f32 {
@@ -423,5 +460,38 @@ mod tests {
         let cap_omega = 2.0 * std::f64::consts::PI * 0.05;
         assert!(map.solid_angle() > cap_omega && map.solid_angle() < 1.6 * cap_omega);
         assert!(ProjectionMap::build(16, 32, |_| false).is_none());
+    }
+
+    /// Rows outside the cone are left unprobed, and the map is the one probed everywhere: for
+    /// caps of every size and tilt (one whose edge grazes the probes of a row, one through the
+    /// poles), and the whole sphere; a cone narrower than the probed region changes it.
+    #[test]
+    fn rows_outside_the_cone_change_nothing() {
+        let mut rng = test_kit::Rng(5);
+        for (axis, cos) in [
+            (Vec3::new(0.6, 0.0, 0.8), 0.95),
+            (Vec3::Z, 0.999),
+            (Vec3::new(0.0, 0.1, -1.0).normalize(), 0.5),
+            (Vec3::X, 0.0),
+            (Vec3::X, -1.0),
+        ]
+        .into_iter()
+        .chain((0..20).map(|_| (rng.dir(), 2.0 * rng.next_f32() as f64 - 1.0)))
+        {
+            let cap = |d: Vec3| d.dot(axis) as f64 >= cos;
+            let all = ProjectionMap::build(128, 256, cap);
+            let within = ProjectionMap::build_within(128, 256, Some((axis, cos)), cap);
+            assert_eq!(
+                all.as_ref().map(|m| (&m.mask, &m.marked)),
+                within.as_ref().map(|m| (&m.mask, &m.marked)),
+                "axis {axis}, cos {cos}"
+            );
+        }
+        let cap = |d: Vec3| d.dot(Vec3::Z) >= 0.9;
+        let narrower = ProjectionMap::build_within(128, 256, Some((Vec3::Z, 0.95)), cap);
+        assert_ne!(
+            narrower.map(|m| m.marked),
+            ProjectionMap::build(128, 256, cap).map(|m| m.marked)
+        );
     }
 }
