@@ -463,8 +463,8 @@ mod tests {
     }
 
     /// Rows outside the cone are left unprobed, and the map is the one probed everywhere: for
-    /// caps of every size and tilt (one whose edge grazes the probes of a row, one through the
-    /// poles), and the whole sphere; a cone narrower than the probed region changes it.
+    /// caps of every size and tilt (one around a pole), a hemisphere and the whole sphere; a
+    /// cone narrower than the probed region changes it.
     #[test]
     fn rows_outside_the_cone_change_nothing() {
         let mut rng = test_kit::Rng(5);

@@ -224,11 +224,11 @@ type Emitted = Option<(EmittedPhoton, PhotonRng)>;
 /// `ring`, 4e6 photons, two threads), so the blocks are pipelined: the next block is keyed
 /// (or emitted) and sorted while this one is traced, and a thread that finishes one stage's
 /// tasks takes the other's. Wall time on two threads, alternating runs: `ring` 0.92x to
-/// 0.98x (medians of 6 to 10 rounds), `sphere` 0.99x, for one more block's buffers (peak RSS +5.5 MiB on
-/// `ring`). The main thread's writing had already filled part of the idle time. The fates'
-/// return to photon order runs in parallel parts (see [`in_photon_order_of`]). A `Blocks`
-/// serves one run (one scene, emitter, seed and shard): a prepared block is known by its range
-/// alone.
+/// 0.98x (medians of 6 to 10 rounds), `sphere` 0.99x, for one more block's buffers (peak RSS
+/// +5.5 MiB on `ring`). The main thread's writing had already filled part of the idle time.
+/// The fates' return to photon order runs in parallel parts (see [`in_photon_order_of`]). A
+/// `Blocks` serves one run (one scene, emitter, seed and shard): a prepared block is known by
+/// its range alone.
 pub(crate) struct Blocks<T> {
     /// The block to trace next, emitted and sorted.
     ready: Prepared,

@@ -47,6 +47,23 @@ fn same(a: Option<Hit>, b: Option<Hit>) -> bool {
     }
 }
 
+/// Asserts that the ray from `light` along `d` finds through the buffer the BVH's hit.
+fn finds_the_bvh_hit(s: &Scene, b: &LightBuffer, light: Vec3, d: Vec3) {
+    let ray = Ray::new(light, d);
+    assert!(
+        same(through(s, b, &ray), s.intersect_uncoloured(&ray)),
+        "direction {d}"
+    );
+}
+
+/// Every triangle's vertices and two of its edges' midpoints: where rounding decides which
+/// triangle a ray meets.
+fn vertices_and_edges(s: &Scene) -> Vec<Vec3> {
+    s.triangle_positions()
+        .flat_map(|p| [p[0], p[1], p[2], 0.5 * (p[0] + p[1]), 0.5 * (p[1] + p[2])])
+        .collect()
+}
+
 /// The cone from the light around the sphere (bounding radius 0.9): (axis, cosine).
 fn cone() -> (Vec3, f64) {
     let to = Vec3::new(0.0, 1.0, 0.0) - LIGHT;
@@ -107,18 +124,11 @@ fn first_hits_are_the_bvh_hits() {
 fn rays_through_vertices_and_edges_find_the_same_triangle() {
     let s = sphere_scene();
     let b = buffer(&s);
-    let mut rays = 0;
-    for p in s.triangle_positions() {
-        for q in [p[0], p[1], p[2], 0.5 * (p[0] + p[1]), 0.5 * (p[1] + p[2])] {
-            let ray = Ray::new(LIGHT, (q - LIGHT).normalize());
-            rays += 1;
-            assert!(
-                same(through(&s, &b, &ray), s.intersect_uncoloured(&ray)),
-                "towards {q}"
-            );
-        }
+    let points = vertices_and_edges(&s);
+    for &q in &points {
+        finds_the_bvh_hit(&s, &b, LIGHT, (q - LIGHT).normalize());
     }
-    assert!(rays > 10_000);
+    assert!(points.len() > 10_000);
 }
 
 #[test]
@@ -190,12 +200,11 @@ fn a_cube_finds_the_bvh_hits_in_every_direction() {
     let s = glass_sphere_on_floor(32, 64, point_light(light, 1.0));
     let b = s.light_buffer(light, Vec3::Z, -1.0).expect("a cube");
     let check = |d: Vec3| {
-        let ray = Ray::new(light, d);
-        assert!(s.intersect_through(&b, &ray).is_some(), "covered: {d}");
         assert!(
-            same(through(&s, &b, &ray), s.intersect_uncoloured(&ray)),
-            "direction {d}"
+            s.intersect_through(&b, &Ray::new(light, d)).is_some(),
+            "covered: {d}"
         );
+        finds_the_bvh_hit(&s, &b, light, d);
     };
     let mut rng = Rng(11);
     for _ in 0..40_000 {
@@ -218,14 +227,11 @@ fn a_cube_finds_the_bvh_hits_in_every_direction() {
         }
     }
     assert_eq!(edges, 26 * 5);
-    let mut rays = 0;
-    for p in s.triangle_positions() {
-        for q in [p[0], p[1], p[2], 0.5 * (p[0] + p[1]), 0.5 * (p[1] + p[2])] {
-            check((q - light).normalize());
-            rays += 1;
-        }
+    let points = vertices_and_edges(&s);
+    for &q in &points {
+        check((q - light).normalize());
     }
-    assert!(rays > 10_000);
+    assert!(points.len() > 10_000);
 }
 
 /// Non-finite directions have a cell or none, never a panic, and miss as the BVH does.
@@ -280,25 +286,15 @@ fn a_wall_of_strips_around_the_light_gives_the_bvh_hits() {
         vec![],
     );
     let b = s.light_buffer(light, -Vec3::Y, -1.0).expect("a cube");
-    let check = |d: Vec3| {
-        let ray = Ray::new(light, d);
-        assert!(
-            same(through(&s, &b, &ray), s.intersect_uncoloured(&ray)),
-            "direction {d}"
-        );
-    };
     let mut rng = Rng(13);
     for _ in 0..40_000 {
-        check(rng.dir());
+        finds_the_bvh_hit(&s, &b, light, rng.dir());
     }
-    let mut rays = 0;
-    for p in s.triangle_positions() {
-        for q in [p[0], p[1], p[2], 0.5 * (p[0] + p[1]), 0.5 * (p[1] + p[2])] {
-            for nudge in [0.0, 1e-6, -1e-6] {
-                check((q - light + Vec3::splat(nudge)).normalize());
-                rays += 1;
-            }
+    let points = vertices_and_edges(&s);
+    for &q in &points {
+        for nudge in [0.0, 1e-6, -1e-6] {
+            finds_the_bvh_hit(&s, &b, light, (q - light + Vec3::splat(nudge)).normalize());
         }
     }
-    assert!(rays > 7_000);
+    assert!(3 * points.len() > 7_000);
 }
