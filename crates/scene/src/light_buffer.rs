@@ -16,7 +16,7 @@
 
 use std::sync::atomic::{AtomicUsize, Ordering};
 
-use glam::{DVec2, DVec3, Vec3};
+use glam::{DVec2, DVec3, Mat3A, Vec3, Vec3A};
 use rayon::prelude::*;
 
 use crate::bvh::{self, Barycentric};
@@ -73,11 +73,15 @@ struct Entry {
 #[derive(Clone)]
 pub struct LightBuffer {
     origin: Vec3,
-    /// The grid's plane: tangent directions u, v and the cone's axis w.
-    frame: [Vec3; 3],
+    /// A direction's coordinates on the grid's frame: tangent directions u, v and the cone's
+    /// axis w as the rows (one product instead of three dot products, the same sums).
+    to_frame: Mat3A,
     /// The grid spans tangents u / w and v / w in [-extent, extent] (1 on a cube's faces).
     extent: f32,
     resolution: u32,
+    /// Cells per unit of tangent (resolution / (2 extent)) and the last cell's index, as f32.
+    per_tangent: f32,
+    last: f32,
     /// A cube's faces (by major axis of (u, v, w) and its sign, 2 axis + negative): the first
     /// cell of each face built, [`NO_FACE`] for the others. None for a single grid facing w.
     cube: Option<[u32; 6]>,
@@ -284,9 +288,16 @@ impl LightBuffer {
         }
         Some(LightBuffer {
             origin,
-            frame: frame.map(|a| a.as_vec3()),
+            to_frame: Mat3A::from_cols(
+                frame[0].as_vec3().into(),
+                frame[1].as_vec3().into(),
+                frame[2].as_vec3().into(),
+            )
+            .transpose(),
             extent,
             resolution: r,
+            per_tangent: 0.5 * r as f32 / extent,
+            last: (r - 1) as f32,
             cube,
             start,
             entries,
@@ -306,8 +317,7 @@ impl LightBuffer {
     /// The cell of direction `d`, None outside the grid (or the faces built).
     #[inline]
     fn cell_of(&self, d: Vec3) -> Option<usize> {
-        let f = &self.frame;
-        let (mut w, mut a, mut b) = (d.dot(f[2]), d.dot(f[0]), d.dot(f[1]));
+        let [mut a, mut b, mut w] = (self.to_frame * Vec3A::from(d)).to_array();
         let mut first = 0;
         if let Some(slots) = &self.cube {
             // The face of the largest coordinate (w on ties, then u), its tangents the other
@@ -333,8 +343,7 @@ impl LightBuffer {
             return None;
         }
         let r = self.resolution as usize;
-        let k = 0.5 * r as f32 / self.extent;
-        let top = (r - 1) as f32;
+        let (k, top) = (self.per_tangent, self.last);
         // SAFETY: a and b are finite and within the extent (above), so the clamped value is
         // in [0, r - 1], where the conversion is exact (`as` would add a saturation test).
         let q = |x: f32| unsafe {
