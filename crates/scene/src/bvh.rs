@@ -110,21 +110,46 @@ pub(crate) const T_MIN: f32 = f32::MIN_POSITIVE;
 /// alone entered (see `convex`): that traversal is a copy out of line, so that the common
 /// one inlined into the callers stays as it was (inlined too, it cost `ring`, which has no
 /// such rays, 35 instructions a photon).
+///
+/// On a CPU with AVX each of the three runs a copy compiled for it, which tests a node's eight
+/// child boxes in one go instead of two halves ([`has_avx`]): the same answers; cachegrind
+/// (one thread, 3e5 to 4e5 photons) `ring` 2885 -> 2700 instructions a photon, `sphere` 5386
+/// -> 4879.
 #[inline]
 pub fn closest(tree: &Bvh8, triangles: &[Packed], scale: f32, ray: &Ray) -> Option<(u32, f32)> {
+    #[cfg(target_arch = "x86_64")]
+    if has_avx() {
+        // SAFETY: the CPU has AVX.
+        return unsafe { closest_avx(tree, triangles, scale, ray) };
+    }
     if ray.outside != NOT_CONVEX {
         return closest_outside(tree, triangles, scale, ray);
     }
-    closest_in::<false>(tree, triangles, scale, ray)
+    closest_in::<false, false>(tree, triangles, scale, ray)
 }
 
 #[inline(never)]
 fn closest_outside(tree: &Bvh8, triangles: &[Packed], scale: f32, ray: &Ray) -> Option<(u32, f32)> {
-    closest_in::<true>(tree, triangles, scale, ray)
+    closest_in::<true, false>(tree, triangles, scale, ray)
+}
+
+/// [`closest`] with AVX's box test (see [`has_avx`]).
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx")]
+unsafe fn closest_avx(
+    tree: &Bvh8,
+    triangles: &[Packed],
+    scale: f32,
+    ray: &Ray,
+) -> Option<(u32, f32)> {
+    if ray.outside != NOT_CONVEX {
+        return closest_in::<true, true>(tree, triangles, scale, ray);
+    }
+    closest_in::<false, true>(tree, triangles, scale, ray)
 }
 
 #[inline(always)]
-fn closest_in<const OUTSIDE: bool>(
+fn closest_in<const OUTSIDE: bool, const AVX: bool>(
     tree: &Bvh8,
     triangles: &[Packed],
     scale: f32,
@@ -132,7 +157,7 @@ fn closest_in<const OUTSIDE: bool>(
 ) -> Option<(u32, f32)> {
     let (space, r) = prepare(ray, scale);
     let leaving = ray.leaving;
-    tree.closest::<OUTSIDE, _>(&r, ray.outside, |id, t_max| {
+    tree.closest::<OUTSIDE, AVX, _>(&r, ray.outside, |id, t_max| {
         if id == leaving {
             return None;
         }
@@ -144,27 +169,63 @@ fn closest_in<const OUTSIDE: bool>(
 /// Whether anything is hit in (0, t_max).
 #[inline]
 pub fn any(tree: &Bvh8, triangles: &[Packed], scale: f32, ray: &Ray) -> bool {
+    #[cfg(target_arch = "x86_64")]
+    if has_avx() {
+        // SAFETY: the CPU has AVX.
+        return unsafe { any_avx(tree, triangles, scale, ray) };
+    }
     if ray.outside != NOT_CONVEX {
         return any_outside(tree, triangles, scale, ray);
     }
-    any_in::<false>(tree, triangles, scale, ray)
+    any_in::<false, false>(tree, triangles, scale, ray)
 }
 
 #[inline(never)]
 fn any_outside(tree: &Bvh8, triangles: &[Packed], scale: f32, ray: &Ray) -> bool {
-    any_in::<true>(tree, triangles, scale, ray)
+    any_in::<true, false>(tree, triangles, scale, ray)
+}
+
+/// [`any`] with AVX's box test (see [`has_avx`]).
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx")]
+unsafe fn any_avx(tree: &Bvh8, triangles: &[Packed], scale: f32, ray: &Ray) -> bool {
+    if ray.outside != NOT_CONVEX {
+        return any_in::<true, true>(tree, triangles, scale, ray);
+    }
+    any_in::<false, true>(tree, triangles, scale, ray)
 }
 
 #[inline(always)]
-fn any_in<const OUTSIDE: bool>(tree: &Bvh8, triangles: &[Packed], scale: f32, ray: &Ray) -> bool {
+fn any_in<const OUTSIDE: bool, const AVX: bool>(
+    tree: &Bvh8,
+    triangles: &[Packed],
+    scale: f32,
+    ray: &Ray,
+) -> bool {
     let (space, r) = prepare(ray, scale);
     let leaving = ray.leaving;
-    tree.any::<OUTSIDE>(&r, ray.outside, |id, t_max| {
+    tree.any::<OUTSIDE, AVX>(&r, ray.outside, |id, t_max| {
         if id == leaving {
             return None;
         }
         intersect_soa(&space, &triangles[id as usize].tri, T_MIN, t_max).map(|h| h.t)
     })
+}
+
+/// Whether the traversals test eight child boxes at once with AVX (x86_64 CPUs that have it;
+/// std caches the answer). The results are the same either way: the box test does the same
+/// single-precision operations in the same order, and nothing else is compiled differently
+/// in a way that changes a result (no fused multiply-add: that is another feature).
+#[inline(always)]
+pub(crate) fn has_avx() -> bool {
+    #[cfg(target_arch = "x86_64")]
+    {
+        std::arch::is_x86_feature_detected!("avx")
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    {
+        false
+    }
 }
 
 /// What the closest-hit traversal keeps of the triangle it hit: the barycentric weights of
@@ -185,6 +246,11 @@ pub fn closest_uv(
     scale: f32,
     ray: &Ray,
 ) -> Option<(u32, f32, Barycentric)> {
+    #[cfg(target_arch = "x86_64")]
+    if has_avx() {
+        // SAFETY: the CPU has AVX.
+        return unsafe { closest_uv_avx(tree, triangles, scale, ray) };
+    }
     if ray.outside != NOT_CONVEX {
         return closest_uv_in::<true>(tree, triangles, scale, ray);
     }
@@ -200,9 +266,34 @@ fn closest_uv_in<const OUTSIDE: bool>(
     scale: f32,
     ray: &Ray,
 ) -> Option<(u32, f32, Barycentric)> {
+    closest_uv_body::<OUTSIDE, false>(tree, triangles, scale, ray)
+}
+
+/// [`closest_uv`] with AVX's box test (see [`has_avx`]).
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx")]
+unsafe fn closest_uv_avx(
+    tree: &Bvh8,
+    triangles: &[Packed],
+    scale: f32,
+    ray: &Ray,
+) -> Option<(u32, f32, Barycentric)> {
+    if ray.outside != NOT_CONVEX {
+        return closest_uv_body::<true, true>(tree, triangles, scale, ray);
+    }
+    closest_uv_body::<false, true>(tree, triangles, scale, ray)
+}
+
+#[inline(always)]
+fn closest_uv_body<const OUTSIDE: bool, const AVX: bool>(
+    tree: &Bvh8,
+    triangles: &[Packed],
+    scale: f32,
+    ray: &Ray,
+) -> Option<(u32, f32, Barycentric)> {
     let (space, r) = prepare(ray, scale);
     let leaving = ray.leaving;
-    tree.closest::<OUTSIDE, _>(&r, ray.outside, |id, t_max| {
+    tree.closest::<OUTSIDE, AVX, _>(&r, ray.outside, |id, t_max| {
         if id == leaving {
             return None;
         }
@@ -210,4 +301,137 @@ fn closest_uv_in<const OUTSIDE: bool>(
             .map(|h| (h.t, Barycentric { u: h.u, v: h.v }))
     })
     .map(|(id, t, b)| (id, t / scale, b))
+}
+
+#[cfg(all(test, target_arch = "x86_64"))]
+mod tests {
+    use super::*;
+    use crate::geometry::{Geometry, TriangleDesc};
+    use glam::Vec3;
+
+    /// A small deterministic generator (xorshift) for the test's soup and rays.
+    struct Numbers(u64);
+
+    impl Numbers {
+        fn unit(&mut self) -> f32 {
+            self.0 ^= self.0 << 13;
+            self.0 ^= self.0 >> 7;
+            self.0 ^= self.0 << 17;
+            (self.0 >> 40) as f32 / (1u64 << 24) as f32
+        }
+
+        fn within(&mut self, r: f32) -> Vec3 {
+            Vec3::new(self.unit(), self.unit(), self.unit()) * (2.0 * r) - r
+        }
+    }
+
+    fn desc(positions: [Vec3; 3]) -> TriangleDesc {
+        TriangleDesc {
+            positions,
+            normals: None,
+            colors: None,
+            material: 0,
+            object: 0,
+        }
+    }
+
+    /// What the three queries answer (SSE or AVX box tests), as bits: the closest hit with its
+    /// barycentrics, the closest hit, and whether anything is hit.
+    type Answers = (Option<(u32, u32, u32, u32)>, Option<(u32, u32)>, bool);
+
+    fn answers(avx: bool, g: &Geometry, ray: &Ray) -> Answers {
+        let (tree, tris, scale) = (&g.tree, &g.triangles[..], g.scale);
+        let (uv, raw, any) = if avx {
+            // SAFETY: called only where the CPU has AVX.
+            unsafe {
+                (
+                    closest_uv_avx(tree, tris, scale, ray),
+                    closest_avx(tree, tris, scale, ray),
+                    any_avx(tree, tris, scale, ray),
+                )
+            }
+        } else {
+            (
+                closest_uv_body::<false, false>(tree, tris, scale, ray),
+                closest_in::<false, false>(tree, tris, scale, ray),
+                any_in::<false, false>(tree, tris, scale, ray),
+            )
+        };
+        (
+            uv.map(|(id, t, b)| (id, t.to_bits(), b.u.to_bits(), b.v.to_bits())),
+            raw.map(|(id, t)| (id, t.to_bits())),
+            any,
+        )
+    }
+
+    /// The AVX traversals (eight boxes a test) find what the SSE ones do, to the bit: closest
+    /// hits with and without barycentrics, and any hits, over a soup of small triangles, long
+    /// thin strips across it (ring's wall) and a two-triangle floor (boxes of no thickness),
+    /// for rays from outside and inside, along the axes (zero components), from vertices, and
+    /// spawned from the triangles they leave, unbounded and as segments.
+    #[test]
+    fn avx_traversals_give_the_sse_answers() {
+        if !has_avx() {
+            eprintln!("this CPU has no AVX: nothing to compare");
+            return;
+        }
+        let mut n = Numbers(0x9e37_79b9_7f4a_7c15);
+        let mut descs = Vec::new();
+        for _ in 0..2000 {
+            let c = n.within(1.0);
+            descs.push(desc([
+                c + n.within(0.05),
+                c + n.within(0.05),
+                c + n.within(0.05),
+            ]));
+        }
+        for i in 0..200 {
+            let a = i as f32 * std::f32::consts::TAU / 200.0;
+            let b = a + std::f32::consts::TAU / 200.0;
+            let p = |a: f32, y: f32| Vec3::new(1.2 * a.cos(), y, 1.2 * a.sin());
+            descs.push(desc([p(a, -1.0), p(b, -1.0), p(b, 1.0)]));
+            descs.push(desc([p(a, -1.0), p(b, 1.0), p(a, 1.0)]));
+        }
+        let f = |x: f32, z: f32| Vec3::new(x, -1.0, z);
+        descs.push(desc([f(-2.0, -2.0), f(2.0, -2.0), f(2.0, 2.0)]));
+        descs.push(desc([f(-2.0, -2.0), f(2.0, 2.0), f(-2.0, 2.0)]));
+        let ids: Vec<u32> = (0..descs.len() as u32).collect();
+        let g = Geometry::build(&descs, &ids, &[]).unwrap().unwrap();
+        let axes = [Vec3::X, -Vec3::X, Vec3::Y, -Vec3::Y, Vec3::Z, -Vec3::Z];
+        let (mut hits, mut spawned) = (0, 0);
+        for k in 0..40_000 {
+            let origin = match k % 4 {
+                0 => n.within(3.0),
+                1 => n.within(1.0),
+                2 => descs[k % descs.len()].positions[k % 3],
+                _ => Vec3::new(n.unit() - 0.5, -1.0, n.unit() - 0.5),
+            };
+            let direction = if k % 7 == 0 {
+                axes[k % 6]
+            } else {
+                n.within(1.0).normalize_or(Vec3::Y)
+            };
+            let mut ray = Ray::new(origin, direction);
+            if k % 5 == 0 {
+                ray.t_max = 3.0 * n.unit();
+            }
+            let found = answers(false, &g, &ray);
+            assert_eq!(found, answers(true, &g, &ray), "ray {k}: {ray:?}");
+            let Some((id, t)) = found.0.map(|(id, t, _, _)| (id, f32::from_bits(t))) else {
+                continue;
+            };
+            hits += 1;
+            // The ray spawned where it hit, leaving that triangle, on into the soup.
+            let mut next = Ray::new(ray.at(t), n.within(1.0).normalize_or(Vec3::X));
+            next.leaving = id;
+            let found = answers(false, &g, &next);
+            spawned += found.0.is_some() as u32;
+            assert_eq!(found, answers(true, &g, &next), "spawned ray {k}: {next:?}");
+        }
+        // The comparison meant something: most rays hit, and many spawned ones too.
+        assert!(
+            hits > 20_000 && spawned > 5_000,
+            "{hits} hits, {spawned} spawned"
+        );
+    }
 }

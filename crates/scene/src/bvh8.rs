@@ -224,7 +224,7 @@ impl Bvh8 {
     /// hit. Of equal distances the lowest primitive index wins. `OUTSIDE`: children holding
     /// convex object `outside` alone are not entered.
     #[inline(always)]
-    pub fn closest<const OUTSIDE: bool, T: Copy + Default>(
+    pub fn closest<const OUTSIDE: bool, const AVX: bool, T: Copy + Default>(
         &self,
         ray: &BoxRay,
         outside: u32,
@@ -249,7 +249,7 @@ impl Bvh8 {
                 }
             } else {
                 let node = &self.nodes[entry as usize];
-                let (mut mask, tnear) = hits(node, ray, best.1);
+                let (mut mask, tnear) = node_hits::<AVX>(node, ray, best.1);
                 if OUTSIDE {
                     mask &= !lanes_holding(node, outside);
                 }
@@ -278,7 +278,7 @@ impl Bvh8 {
     /// returns its hit distance when it is at most `t_max`. Stops at the first. `OUTSIDE`: as
     /// for [`Bvh8::closest`].
     #[inline(always)]
-    pub fn any<const OUTSIDE: bool>(
+    pub fn any<const OUTSIDE: bool, const AVX: bool>(
         &self,
         ray: &BoxRay,
         outside: u32,
@@ -299,7 +299,7 @@ impl Bvh8 {
                 }
             } else {
                 let node = &self.nodes[entry as usize];
-                let (mut mask, tnear) = hits(node, ray, ray.t_max);
+                let (mut mask, tnear) = node_hits::<AVX>(node, ray, ray.t_max);
                 if OUTSIDE {
                     mask &= !lanes_holding(node, outside);
                 }
@@ -408,6 +408,19 @@ fn lanes_holding(node: &Node, tag: u32) -> u32 {
         .fold(0, |m, (lane, &t)| m | ((t == tag) as u32) << lane)
 }
 
+/// [`hits`], eight lanes at once where `AVX` (a traversal compiled for AVX, run only where the
+/// CPU has it: see `bvh::has_avx`): the same operations on the same numbers, so the same lanes
+/// and distances.
+#[inline(always)]
+fn node_hits<const AVX: bool>(node: &Node, ray: &BoxRay, t_max: f32) -> (u32, [f32; WIDTH]) {
+    #[cfg(target_arch = "x86_64")]
+    if AVX {
+        // SAFETY: AVX traversals are called only after `bvh::has_avx` said the CPU has AVX.
+        return unsafe { hits_avx(node, ray, t_max) };
+    }
+    hits(node, ray, t_max)
+}
+
 /// The lanes whose box the ray enters before leaving it within [0, `t_max`], and the entry
 /// distances.
 #[inline(always)]
@@ -467,6 +480,40 @@ fn hits_sse(node: &Node, ray: &BoxRay, t_max: f32) -> (u32, [f32; WIDTH]) {
     }
 }
 
+/// [`hits_sse`] on all eight lanes at once: the same subtractions, products, maxima (NaN
+/// operands dropped the same way: the second operand is returned) and ordered comparison.
+///
+/// Not itself compiled for AVX (its intrinsics inline only into a caller that is: the AVX
+/// traversals of `bvh`; as a function of its own it was called at every node).
+///
+/// # Safety
+/// The CPU must have AVX.
+#[cfg(target_arch = "x86_64")]
+#[inline(always)]
+unsafe fn hits_avx(node: &Node, ray: &BoxRay, t_max: f32) -> (u32, [f32; WIDTH]) {
+    use std::arch::x86_64::*;
+    let mut tnear = [0.0f32; WIDTH];
+    // SAFETY: every load reads a whole plane row (32 bytes, 32-byte aligned in the 64-byte
+    // aligned node); the store writes the 8 floats of `tnear`.
+    unsafe {
+        let o = ray.origin.map(|v| _mm256_set1_ps(v));
+        let inv = ray.inv.map(|v| _mm256_set1_ps(v));
+        let row = |p: usize| _mm256_load_ps(node.planes[p].as_ptr());
+        let slab = |a: usize, p: usize| _mm256_mul_ps(_mm256_sub_ps(row(p), o[a]), inv[a]);
+        let t0 = _mm256_max_ps(
+            _mm256_max_ps(slab(0, ray.near[0]), slab(1, ray.near[1])),
+            _mm256_max_ps(slab(2, ray.near[2]), _mm256_setzero_ps()),
+        );
+        let t1 = _mm256_min_ps(
+            _mm256_min_ps(slab(0, ray.far[0]), slab(1, ray.far[1])),
+            _mm256_min_ps(slab(2, ray.far[2]), _mm256_set1_ps(t_max)),
+        );
+        _mm256_storeu_ps(tnear.as_mut_ptr(), t0);
+        let mask = _mm256_movemask_ps(_mm256_cmp_ps::<_CMP_LE_OS>(t0, t1)) as u32;
+        (mask, tnear)
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -512,7 +559,7 @@ mod tests {
         let (tree, order, boxes) = row(n);
         let ray = BoxRay::new(Vec3A::new(-1.0, 0.5, 0.5), Vec3A::X, f32::INFINITY);
         let mut seen = vec![false; n];
-        let hit = tree.closest::<false, _>(&ray, NOT_CONVEX, |id, t_max| {
+        let hit = tree.closest::<false, false, _>(&ray, NOT_CONVEX, |id, t_max| {
             seen[id as usize] = true;
             let t = boxes[order[id as usize] as usize].min.x + 1.0;
             (t <= t_max).then_some((t, ()))
@@ -522,11 +569,11 @@ mod tests {
         assert_eq!(t, 1.0);
         // Nearest first: far leaves are culled once the first box is hit.
         assert!(seen.iter().filter(|&&s| s).count() < n / 4);
-        assert!(tree.any::<false>(&ray, NOT_CONVEX, |_, _| Some(0.5)));
+        assert!(tree.any::<false, false>(&ray, NOT_CONVEX, |_, _| Some(0.5)));
         let away = BoxRay::new(Vec3A::new(-1.0, 0.5, 0.5), -Vec3A::X, f32::INFINITY);
-        assert!(!tree.any::<false>(&away, NOT_CONVEX, |_, _| Some(0.5)));
+        assert!(!tree.any::<false, false>(&away, NOT_CONVEX, |_, _| Some(0.5)));
         assert!(
-            tree.closest::<false, _>(&away, NOT_CONVEX, |_, _| Some((0.5, ())))
+            tree.closest::<false, false, _>(&away, NOT_CONVEX, |_, _| Some((0.5, ())))
                 .is_none()
         );
     }
@@ -542,7 +589,7 @@ mod tests {
         for (x, dir, near) in [(-10.0, Vec3A::X, 0), (110.0, -Vec3A::X, 1)] {
             let ray = BoxRay::new(Vec3A::new(x, 0.5, 0.5), dir, f32::INFINITY);
             let mut tested = Vec::new();
-            let hit = tree.closest::<false, _>(&ray, NOT_CONVEX, |id, t_max| {
+            let hit = tree.closest::<false, false, _>(&ray, NOT_CONVEX, |id, t_max| {
                 let b = boxes[order[id as usize] as usize];
                 tested.push(order[id as usize]);
                 let t = if dir.x > 0.0 {
@@ -567,7 +614,7 @@ mod tests {
         for dir in [Vec3A::X, -Vec3A::X, Vec3A::Y, -Vec3A::Z] {
             let ray = BoxRay::new(Vec3A::splat(0.5) - 2.0 * dir, dir, f32::INFINITY);
             let mut tested = 0;
-            let hit = tree.closest::<false, _>(&ray, NOT_CONVEX, |_, t_max| {
+            let hit = tree.closest::<false, false, _>(&ray, NOT_CONVEX, |_, t_max| {
                 tested += 1;
                 (1.5 <= t_max).then_some((1.5, ()))
             });
