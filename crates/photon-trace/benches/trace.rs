@@ -11,6 +11,9 @@
 //! the order it casts them) through the raw query, first rays through the light buffer where
 //! the tracer finds them through one: `rays/photon` and `efficiency` (the replay's time over
 //! the tracing time for the same photons) say how close tracing is to pure ray casting.
+//! `emitted/s` is emission alone (in the tracer's order), and `most` the efficiency tracing
+//! would have if a photon cost no more than its emission and its rays: the ceiling of
+//! `efficiency` while every photon is emitted.
 //!
 //! `cargo bench -p photon-trace --bench trace` (scenes from scenes/; PHOTONS=N to change the
 //! photons per measurement).
@@ -20,7 +23,7 @@ use std::time::Instant;
 
 use glam::Vec3;
 use photon_trace::rng::PhotonRng;
-use photon_trace::run::{BATCH, COHERENT_TRIANGLES};
+use photon_trace::run::{BATCH, COHERENT_TRIANGLES, keyed_by_point};
 use photon_trace::{Aiming, Emitter, Sequence, Shard, trace_batch, trace_photon_observed};
 use rayon::prelude::*;
 use scene::{Ray, Scene};
@@ -78,6 +81,49 @@ fn photon_rate(scene: &Scene, n: u64, aiming: Aiming) -> (f64, u64) {
         timed(|| trace_batch(scene, &emitter, 1, Shard::WHOLE, 0..n));
     std::hint::black_box(caustics);
     (n as f64 / cpu, counts.stored)
+}
+
+/// Photons emitted per CPU-second by emission alone (the aiming's sample, the light's power
+/// and the generator's state; nothing traced), photons 0..n of seed 1 in blocks as the tracer
+/// emits them: on a scene keyed by point in the order of their points, else in photon order
+/// with the tracer's prefetch. Only the emission is timed, not the keys and their sort.
+fn emit_rate(scene: &Scene, emitter: &Emitter, n: u64) -> f64 {
+    let emission = emitter.seeded(1);
+    let by_point = keyed_by_point(scene, emitter);
+    let mut cpu = 0.0;
+    let mut emitted = 0u64;
+    for start in (0..n).step_by(BATCH as usize) {
+        let end = (start + BATCH).min(n);
+        let mut order: Vec<u64> = (start..end).collect();
+        if by_point {
+            order.sort_by_key(|&k| {
+                let (light, point) = emission.point(k).unwrap_or((usize::MAX, [0; 2]));
+                photon_trace::coherent::point_key(light, point, (k - start) as usize)
+            });
+        }
+        let (count, _, c) = timed(|| {
+            order
+                .par_chunks(4096)
+                .map(|ks| {
+                    let mut count = 0;
+                    for (i, &k) in ks.iter().enumerate() {
+                        if !by_point {
+                            let ahead = |a: usize| ks.get(i + a).copied().unwrap_or(k);
+                            emission.prefetch(ahead(8), ahead(4));
+                        }
+                        let mut rng = PhotonRng::new(1, k);
+                        let e = emission.emit(scene, k, &mut rng);
+                        count += std::hint::black_box(e).is_some() as u64;
+                    }
+                    count
+                })
+                .sum::<u64>()
+        });
+        cpu += c;
+        emitted += count;
+    }
+    std::hint::black_box(emitted);
+    n as f64 / cpu
 }
 
 /// A recorded ray, with the light whose buffer the tracer found it through (a photon's first
@@ -152,7 +198,7 @@ fn main() {
         .and_then(|s| s.parse().ok())
         .unwrap_or(1_000_000);
     println!(
-        "{:<8} {:<9} {:>3} {:>11} {:>11} {:>11} {:>6} {:>11} {:>6} {:>6} {:>11}",
+        "{:<8} {:<9} {:>3} {:>11} {:>11} {:>11} {:>6} {:>11} {:>6} {:>6} {:>11} {:>11} {:>6}",
         "scene",
         "aiming",
         "thr",
@@ -163,7 +209,9 @@ fn main() {
         "replay/s",
         "rays/p",
         "effic.",
-        "stored/s"
+        "stored/s",
+        "emitted/s",
+        "most"
     );
     for name in ["ring", "sphere", "cognac"] {
         let path = root.join(format!("scenes/{name}.gltf"));
@@ -197,9 +245,13 @@ fn main() {
                     let full = ray_rate(&scene, photons, true);
                     let (traced, stored) = photon_rate(&scene, photons, aiming);
                     let replay = replay_rate(&scene, &emitter, &rays);
+                    let emitting = emit_rate(&scene, &emitter, photons);
+                    // The efficiency tracing would have if a photon cost no more than its
+                    // emission and its rays (no hit records, scattering, records, order).
+                    let most = (per_photon / replay) / (per_photon / replay + 1.0 / emitting);
                     // The ratio is against the raw closest-hit rate (the stricter baseline).
                     println!(
-                        "{name:<8} {:<9} {threads:>3} {raw:>11.0} {full:>11.0} {traced:>11.0} {:>6.2} {replay:>11.0} {per_photon:>6.2} {:>6.2} {:>11.0}",
+                        "{name:<8} {:<9} {threads:>3} {raw:>11.0} {full:>11.0} {traced:>11.0} {:>6.2} {replay:>11.0} {per_photon:>6.2} {:>6.2} {:>11.0} {emitting:>11.0} {most:>6.2}",
                         format!("{aiming:?}"),
                         traced / raw,
                         traced * per_photon / replay,

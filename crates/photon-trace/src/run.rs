@@ -284,7 +284,7 @@ pub const POINT_ORDER_TRIANGLES: usize = 1 << 13;
 /// while the triangles stay in the L2 cache, and the emitted records cost more: against the
 /// direction order, `ring` (3074 triangles, a map) 0.958x the CPU time (12 paired rounds),
 /// `sphere` (65k, no map) 0.955x, but `cognac` (131k, a map) 1.067x.
-fn keyed_by_point(scene: &Scene, emitter: &Emitter) -> bool {
+pub fn keyed_by_point(scene: &Scene, emitter: &Emitter) -> bool {
     emitter.sequence == Sequence::R2
         && (scene.triangle_count() < POINT_ORDER_TRIANGLES
             || emitter.lights.iter().all(|l| l.aim.map().is_none()))
