@@ -216,16 +216,10 @@ fn any_in<const OUTSIDE: bool, const AVX: bool>(
 /// std caches the answer). The results are the same either way: the box test does the same
 /// single-precision operations in the same order, and nothing else is compiled differently
 /// in a way that changes a result (no fused multiply-add: that is another feature).
+#[cfg(target_arch = "x86_64")]
 #[inline(always)]
 pub(crate) fn has_avx() -> bool {
-    #[cfg(target_arch = "x86_64")]
-    {
-        std::arch::is_x86_feature_detected!("avx")
-    }
-    #[cfg(not(target_arch = "x86_64"))]
-    {
-        false
-    }
+    std::arch::is_x86_feature_detected!("avx")
 }
 
 /// What the closest-hit traversal keeps of the triangle it hit: the barycentric weights of

@@ -222,7 +222,8 @@ impl Bvh8 {
     /// Closest hit with `t` in (0, `ray.t_max`): `intersect(primitive, t_max)` returns the
     /// primitive's hit distance, when it is at most `t_max`, with what the caller keeps of the
     /// hit. Of equal distances the lowest primitive index wins. `OUTSIDE`: children holding
-    /// convex object `outside` alone are not entered.
+    /// convex object `outside` alone are not entered. `AVX`: the box test on eight lanes, only
+    /// where `bvh::has_avx` holds (the traversal then runs AVX instructions).
     #[inline(always)]
     pub fn closest<const OUTSIDE: bool, const AVX: bool, T: Copy + Default>(
         &self,
@@ -275,8 +276,8 @@ impl Bvh8 {
     }
 
     /// Whether any primitive is hit with `t` in (0, `ray.t_max`): `intersect(primitive, t_max)`
-    /// returns its hit distance when it is at most `t_max`. Stops at the first. `OUTSIDE`: as
-    /// for [`Bvh8::closest`].
+    /// returns its hit distance when it is at most `t_max`. Stops at the first. `OUTSIDE` and
+    /// `AVX`: as for [`Bvh8::closest`].
     #[inline(always)]
     pub fn any<const OUTSIDE: bool, const AVX: bool>(
         &self,
@@ -415,6 +416,7 @@ fn lanes_holding(node: &Node, tag: u32) -> u32 {
 fn node_hits<const AVX: bool>(node: &Node, ray: &BoxRay, t_max: f32) -> (u32, [f32; WIDTH]) {
     #[cfg(target_arch = "x86_64")]
     if AVX {
+        debug_assert!(crate::bvh::has_avx());
         // SAFETY: AVX traversals are called only after `bvh::has_avx` said the CPU has AVX.
         return unsafe { hits_avx(node, ray, t_max) };
     }
