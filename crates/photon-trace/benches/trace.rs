@@ -90,16 +90,23 @@ fn photon_rate(scene: &Scene, n: u64, aiming: Aiming) -> (f64, u64) {
 fn emit_rate(scene: &Scene, emitter: &Emitter, n: u64) -> f64 {
     let emission = emitter.seeded(1);
     let by_point = keyed_by_point(scene, emitter);
-    let mut cpu = 0.0;
-    let mut emitted = 0u64;
+    let (mut cpu, mut emitted) = (0.0, 0u64);
+    let (mut keys, mut spare) = (Vec::new(), Vec::new());
     for start in (0..n).step_by(BATCH as usize) {
         let end = (start + BATCH).min(n);
         let mut order: Vec<u64> = (start..end).collect();
         if by_point {
-            order.sort_by_key(|&k| {
+            // Keyed and sorted as the tracer does it (`run::Prepared::prepare`).
+            keys.clear();
+            keys.extend(order.iter().map(|&k| {
                 let (light, point) = emission.point(k).unwrap_or((usize::MAX, [0; 2]));
                 photon_trace::coherent::point_key(light, point, (k - start) as usize)
-            });
+            }));
+            photon_trace::coherent::sort(&mut keys, &mut spare);
+            order = keys
+                .iter()
+                .map(|&key| start + photon_trace::coherent::place(key) as u64)
+                .collect();
         }
         let (count, _, c) = timed(|| {
             order
