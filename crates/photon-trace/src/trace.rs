@@ -2,7 +2,7 @@
 //! non-specular surface (the caustic map holds L S+ D paths only).
 
 use glam::Vec3;
-use scene::{LightBuffer, Material, MediumStack, Ray, Scattering, Scene, specular};
+use scene::{Interface, LightBuffer, Material, Medium, MediumStack, Ray, Scene, specular};
 
 use crate::rng::PhotonRng;
 
@@ -76,10 +76,10 @@ pub fn trace_photon_from(
 }
 
 /// [`trace_photon_from`] for a scene whose specular surfaces are all mirrors
-/// ([`Scene::mirrors_only`]): the same fate, with the reflection computed in place instead of
-/// through `specular::scatter`'s 120-byte result. `mirror` 0.91x to 0.93x the time,
-/// `mirror-schlick` 0.92x, `ring` 0.98x to 1.01x (one thread, paired runs). A copy of its own:
-/// the scattering inlined into the general tracer made `sphere` 1.02x to 1.03x the time.
+/// ([`Scene::mirrors_only`]): the same fate, without Beer's law and the dielectric's arm. (When
+/// it was made, the general tracer went through `specular::scatter`'s 120-byte result, and this
+/// copy with the reflection in place took `mirror` 0.91x to 0.93x the time, `mirror-schlick`
+/// 0.92x.)
 pub fn trace_photon_among_mirrors(
     scene: &Scene,
     buffer: Option<&LightBuffer>,
@@ -104,7 +104,11 @@ pub fn trace_photon_observed(
     traced::<false>(scene, None, origin, direction, power, rng, on_ray)
 }
 
-/// The tracer; `MIRRORS`: the scene's specular surfaces are all mirrors.
+/// The tracer; `MIRRORS`: the scene's specular surfaces are all mirrors. The specular
+/// interactions are those of `specular::scatter` (mirror, crossing, refraction: the same
+/// functions), inline, taking only what a photon follows: through `scatter`'s `Scattering`,
+/// whose 120 bytes went through memory, `sphere` took 1.12x the CPU time (one thread, paired
+/// runs) and ran 4.1% more instructions.
 #[inline(always)]
 fn traced<const MIRRORS: bool>(
     scene: &Scene,
@@ -135,58 +139,66 @@ fn traced<const MIRRORS: bool>(
         }
         let d = ray.direction;
         let material = scene.material(&hit);
-        if MIRRORS && let &Material::Mirror { reflectance } = material {
-            // Reflected here, not through a `Scattering`: the enum went through the stack and
-            // was read back with wider loads than wrote it (a stalled store forward, 6% of
-            // this function's samples on `ring`).
-            let b = specular::mirror(reflectance, &hit, d);
-            power *= b.weight;
-            if !roulette(&mut power, emitted_max, rng) {
-                return Fate::Absorbed;
-            }
-            specular_bounces += 1;
-            ray = hit.spawn_ray(b.direction);
-            continue;
-        }
-        let scattering = match material {
-            m if MIRRORS && !m.is_specular() => None,
-            m => specular::scatter(m, &hit, d, &media),
-        };
-        let Some(scattering) = scattering else {
-            if !material.receives_caustics() {
-                return Fate::Absorbed;
-            }
-            if specular_bounces == 0 {
-                return Fate::Direct;
-            }
-            return Fate::Stored(Caustic {
-                position: hit.position,
-                power,
-                incoming: -d,
-                dither: rng.next_f32(),
-            });
-        };
-        let direction = match &scattering {
-            Scattering::Pass { crossing } => {
-                // Inside a medium of higher priority: not a boundary, go straight on.
-                media.cross(crossing);
-                ray = hit.spawn_ray(d);
-                continue;
-            }
-            Scattering::Mirror(b) => {
+        let direction = match *material {
+            Material::Mirror { reflectance } => {
+                // Reflected here, not through a `Scattering`: the enum went through the stack
+                // and was read back with wider loads than wrote it (a stalled store forward,
+                // 6% of this function's samples on `ring`).
+                let b = specular::mirror(reflectance, &hit, d);
                 power *= b.weight;
                 if !roulette(&mut power, emitted_max, rng) {
                     return Fate::Absorbed;
                 }
                 b.direction
             }
-            Scattering::Dielectric(boundary) => {
+            // Among mirrors alone no dielectric is met.
+            Material::Dielectric {
+                ior,
+                absorption,
+                priority,
+            } if !MIRRORS => {
+                let medium = Medium {
+                    material: hit.material,
+                    ior,
+                    absorption,
+                    priority,
+                };
+                let (crossing, interface) = specular::crossing(medium, &hit, d, &media);
+                let Interface::True { eta_i, eta_t } = interface else {
+                    // Inside a medium of higher priority: not a boundary, go straight on.
+                    media.cross(&crossing);
+                    ray = hit.spawn_ray(d);
+                    continue;
+                };
+                // `specular::scatter`'s boundary, of which a photon takes the directions and F
+                // (the whole `Boundary`, 120 bytes, went through memory).
                 if !roulette(&mut power, emitted_max, rng) {
                     return Fate::Absorbed;
                 }
-                let b = boundary.choose(rng.next_f32());
-                boundary.follow(b, &mut media);
-                b.direction
+                let r = specular::refraction(&hit, d, eta_i, eta_t);
+                // The reflection with probability F, so the photon keeps its power.
+                let u = rng.next_f32();
+                match r.refracted {
+                    Some(t) if u >= r.fresnel => {
+                        media.cross(&crossing);
+                        t
+                    }
+                    _ => r.reflected,
+                }
+            }
+            _ => {
+                if !material.receives_caustics() {
+                    return Fate::Absorbed;
+                }
+                if specular_bounces == 0 {
+                    return Fate::Direct;
+                }
+                return Fate::Stored(Caustic {
+                    position: hit.position,
+                    power,
+                    incoming: -d,
+                    dither: rng.next_f32(),
+                });
             }
         };
         specular_bounces += 1;
@@ -198,6 +210,7 @@ fn traced<const MIRRORS: bool>(
 #[cfg(test)]
 mod tests {
     use super::*;
+    use scene::Scattering;
     use scene::TriangleDesc;
     use test_kit::scenes::{cuboid, point_light, quad, smooth_sphere};
 

@@ -16,7 +16,7 @@
 use glam::Vec3;
 
 use crate::RayDifferential;
-use crate::dielectric::{fresnel, refract};
+use crate::dielectric::fresnel;
 use crate::medium::{Crossing, Interface, Medium, MediumStack};
 use crate::{Hit, Material, reflect};
 
@@ -150,14 +150,8 @@ pub fn scatter(material: &Material, hit: &Hit, d: Vec3, media: &MediumStack) -> 
                 absorption,
                 priority,
             };
-            // Outward geometric normals: travelling against one enters the solid.
-            let entering = d.dot(hit.geometric_normal) < 0.0;
-            let crossing = if entering {
-                Crossing::Enter(medium)
-            } else {
-                Crossing::Exit(hit.material)
-            };
-            match media.interface(&medium, entering) {
+            let (crossing, interface) = crossing(medium, hit, d, media);
+            match interface {
                 Interface::False => Some(Scattering::Pass { crossing }),
                 Interface::True { eta_i, eta_t } => {
                     Some(dielectric(hit, d, eta_i, eta_t, crossing))
@@ -166,6 +160,21 @@ pub fn scatter(material: &Material, hit: &Hit, d: Vec3, media: &MediumStack) -> 
         }
         _ => None,
     }
+}
+
+/// The crossing of the surface of `medium`'s solid at `hit` by a ray along `d` in `media`, and
+/// whether it is a real boundary there.
+#[inline(always)]
+pub fn crossing(medium: Medium, hit: &Hit, d: Vec3, media: &MediumStack) -> (Crossing, Interface) {
+    // Outward geometric normals: travelling against one enters the solid.
+    let entering = d.dot(hit.geometric_normal) < 0.0;
+    let interface = media.interface(&medium, entering);
+    let crossing = if entering {
+        Crossing::Enter(medium)
+    } else {
+        Crossing::Exit(hit.material)
+    };
+    (crossing, interface)
 }
 
 /// A perfect mirror's reflection at `hit` of a ray along unit `d`: [`scatter`]'s for
@@ -192,23 +201,13 @@ pub fn mirror(reflectance: Vec3, hit: &Hit, d: Vec3) -> Branch {
 
 /// Both branches at a real boundary from index `eta_i` into `eta_t`.
 fn dielectric(hit: &Hit, d: Vec3, eta_i: f32, eta_t: f32, crossing: Crossing) -> Scattering {
-    let eta = eta_i / eta_t;
-    let ng = facing(hit.geometric_normal, -d);
-    let about = |n: Vec3| {
-        let cos_i = (-d.dot(n)).clamp(0.0, 1.0);
-        (reflect(d, n), refract(d, n, eta), cos_i)
-    };
-    let (mut normal, mut shading) = facing_normal(hit, d);
-    let (mut r, mut t, mut cos_i) = about(normal);
-    if shading && (r.dot(ng) <= 0.0 || t.is_some_and(|t| t.dot(ng) >= 0.0)) {
-        (normal, shading) = (ng, false);
-        (r, t, cos_i) = about(ng);
-    }
-    let f = if t.is_some() {
-        fresnel(cos_i, eta_i, eta_t)
-    } else {
-        1.0
-    };
+    let Refraction {
+        reflected,
+        refracted,
+        fresnel,
+        normal,
+        shading,
+    } = refraction(hit, d, eta_i, eta_t);
     let branch = |direction, weight: f32, eta| Branch {
         direction,
         weight: Vec3::splat(weight),
@@ -217,11 +216,71 @@ fn dielectric(hit: &Hit, d: Vec3, eta_i: f32, eta_t: f32, crossing: Crossing) ->
         eta,
     };
     Scattering::Dielectric(Boundary {
-        reflected: branch(r, f, None),
-        refracted: t.map(|t| branch(t, 1.0 - f, Some(eta))),
-        fresnel: f,
+        reflected: branch(reflected, fresnel, None),
+        refracted: refracted.map(|t| branch(t, 1.0 - fresnel, Some(eta_i / eta_t))),
+        fresnel,
         crossing,
     })
+}
+
+/// The directions and the Fresnel term of a real dielectric boundary: all a photon takes of
+/// its [`Boundary`] (the photon tracer has it inline, without the branches' weights and
+/// normals).
+#[derive(Clone, Copy, Debug)]
+pub struct Refraction {
+    pub reflected: Vec3,
+    /// None under total internal reflection.
+    pub refracted: Option<Vec3>,
+    /// F (1 under total internal reflection).
+    pub fresnel: f32,
+    /// The normal both were computed about (see the module), and whether it is the shading one.
+    pub normal: Vec3,
+    pub shading: bool,
+}
+
+/// [`Refraction`] at `hit` for a ray along unit `d` from index `eta_i` into `eta_t`.
+#[inline(always)]
+pub fn refraction(hit: &Hit, d: Vec3, eta_i: f32, eta_t: f32) -> Refraction {
+    let eta = eta_i / eta_t;
+    let ng = facing(hit.geometric_normal, -d);
+    let about = |n: Vec3| {
+        // One product for the reflection, the refraction and the cosine (`reflect` and
+        // `refract` each formed it again: the same number).
+        let dn = d.dot(n);
+        let r = d - 2.0 * dn * n;
+        (r, refract_at(d, n, dn, eta), (-dn).clamp(0.0, 1.0))
+    };
+    let (mut normal, mut shading) = facing_normal(hit, d);
+    let (mut r, mut t, mut cos_i) = about(normal);
+    if shading && (r.dot(ng) <= 0.0 || t.is_some_and(|t| t.dot(ng) >= 0.0)) {
+        (normal, shading) = (ng, false);
+        (r, t, cos_i) = about(ng);
+    }
+    let fresnel = if t.is_some() {
+        fresnel(cos_i, eta_i, eta_t)
+    } else {
+        1.0
+    };
+    Refraction {
+        reflected: r,
+        refracted: t,
+        fresnel,
+        normal,
+        shading,
+    }
+}
+
+/// [`crate::dielectric::refract`] given `dn` = `d . n`: the same operations (flipping `n` negates the product
+/// exactly).
+#[inline(always)]
+fn refract_at(d: Vec3, n: Vec3, dn: f32, eta_ratio: f32) -> Option<Vec3> {
+    let (n, cos_i) = if dn > 0.0 { (-n, dn) } else { (n, -dn) };
+    let sin2_t = eta_ratio * eta_ratio * (1.0 - cos_i * cos_i).max(0.0);
+    if sin2_t >= 1.0 {
+        return None;
+    }
+    let cos_t = (1.0 - sin2_t).sqrt();
+    Some((eta_ratio * d + (eta_ratio * cos_i - cos_t) * n).normalize())
 }
 
 /// The shading normal turned to the side of the geometric surface the ray comes from, or the
