@@ -34,8 +34,14 @@ pub fn fresnel_sp(cos_i: f32, eta_i: f32, eta_t: f32) -> (f32, f32) {
 /// it is flipped to face against `d`), with `eta_ratio` = eta_i / eta_t. None under total
 /// internal reflection.
 pub fn refract(d: Vec3, n: Vec3, eta_ratio: f32) -> Option<Vec3> {
-    let n = if d.dot(n) > 0.0 { -n } else { n };
-    let cos_i = -d.dot(n);
+    refract_dot(d, n, d.dot(n), eta_ratio)
+}
+
+/// [`refract`] given `dn` = `d . n` (a caller that has the product for its reflection too).
+#[inline(always)]
+pub(crate) fn refract_dot(d: Vec3, n: Vec3, dn: f32, eta_ratio: f32) -> Option<Vec3> {
+    // Flipping n negates the product exactly (round to nearest is symmetric).
+    let (n, cos_i) = if dn > 0.0 { (-n, dn) } else { (n, -dn) };
     let sin2_t = eta_ratio * eta_ratio * (1.0 - cos_i * cos_i).max(0.0);
     if sin2_t >= 1.0 {
         return None;

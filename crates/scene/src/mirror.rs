@@ -5,7 +5,13 @@ use glam::Vec3;
 /// Reflects the travel direction `d` about the unit normal `n` (either side):
 /// the result travels away from the surface on the side `d` came from.
 pub fn reflect(d: Vec3, n: Vec3) -> Vec3 {
-    d - 2.0 * d.dot(n) * n
+    reflect_dot(d, n, d.dot(n))
+}
+
+/// [`reflect`] given `dn` = `d . n`.
+#[inline(always)]
+pub(crate) fn reflect_dot(d: Vec3, n: Vec3, dn: f32) -> Vec3 {
+    d - 2.0 * dn * n
 }
 
 #[cfg(test)]

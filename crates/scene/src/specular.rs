@@ -16,8 +16,9 @@
 use glam::Vec3;
 
 use crate::RayDifferential;
-use crate::dielectric::fresnel;
+use crate::dielectric::{fresnel, refract_dot};
 use crate::medium::{Crossing, Interface, Medium, MediumStack};
+use crate::mirror::reflect_dot;
 use crate::{Hit, Material, reflect};
 
 /// One outgoing branch of a specular interaction.
@@ -247,8 +248,11 @@ pub fn refraction(hit: &Hit, d: Vec3, eta_i: f32, eta_t: f32) -> Refraction {
         // One product for the reflection, the refraction and the cosine (`reflect` and
         // `refract` each formed it again: the same number).
         let dn = d.dot(n);
-        let r = d - 2.0 * dn * n;
-        (r, refract_at(d, n, dn, eta), (-dn).clamp(0.0, 1.0))
+        (
+            reflect_dot(d, n, dn),
+            refract_dot(d, n, dn, eta),
+            (-dn).clamp(0.0, 1.0),
+        )
     };
     let (mut normal, mut shading) = facing_normal(hit, d);
     let (mut r, mut t, mut cos_i) = about(normal);
@@ -268,19 +272,6 @@ pub fn refraction(hit: &Hit, d: Vec3, eta_i: f32, eta_t: f32) -> Refraction {
         normal,
         shading,
     }
-}
-
-/// [`crate::dielectric::refract`] given `dn` = `d . n`: the same operations (flipping `n` negates the product
-/// exactly).
-#[inline(always)]
-fn refract_at(d: Vec3, n: Vec3, dn: f32, eta_ratio: f32) -> Option<Vec3> {
-    let (n, cos_i) = if dn > 0.0 { (-n, dn) } else { (n, -dn) };
-    let sin2_t = eta_ratio * eta_ratio * (1.0 - cos_i * cos_i).max(0.0);
-    if sin2_t >= 1.0 {
-        return None;
-    }
-    let cos_t = (1.0 - sin2_t).sqrt();
-    Some((eta_ratio * d + (eta_ratio * cos_i - cos_t) * n).normalize())
 }
 
 /// The shading normal turned to the side of the geometric surface the ray comes from, or the
