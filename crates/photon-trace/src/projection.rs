@@ -42,6 +42,9 @@ pub struct ProjectionMap {
 /// shard builds the same map).
 const STRATA: u32 = 2;
 
+/// Cells a task of the build probes.
+const PROBE_TASK: usize = 512;
+
 impl ProjectionMap {
     /// Marks the cells where `sees_specular(direction)` holds for one of the probe directions,
     /// grown by one cell. None when nothing is marked.
@@ -67,8 +70,12 @@ impl ProjectionMap {
         let probed: Vec<bool> = (0..rows)
             .map(|r| within.is_none_or(|(axis, cos)| band_may_meet(rows, r, axis, cos)))
             .collect();
+        // Tasks of a row or so: whole rows outside the band cost nothing, and a larger piece
+        // run to its end on one thread while the other waits.
         let hit: Vec<bool> = (0..cells)
             .into_par_iter()
+            .with_min_len(PROBE_TASK)
+            .with_max_len(PROBE_TASK)
             .map(|c| {
                 probed[(c / cols) as usize]
                     && (0..STRATA * STRATA).any(|s| sees_specular(probes.direction(c, s)))

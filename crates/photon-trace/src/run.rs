@@ -23,7 +23,12 @@ use crate::trace::{Caustic, Fate, trace_photon, trace_photon_among_mirrors, trac
 pub const BATCH: u64 = 1 << 16;
 // The coherent order's keys hold a photon's place in its block in 16 bits.
 const _: () = assert!(BATCH <= 1 << 16);
-/// Photons per parallel task within a batch.
+/// Photons per parallel task within a batch: the loops are cut into tasks of exactly this
+/// many (`with_max_len` too). Cut adaptively, rayon left a quarter of a block as one piece
+/// that one thread ran to its end while the other, with nothing it could steal, slept: on
+/// `ring` (1e6 photons, two threads) one core idled 1.5 to 4 ms of every block of about 20, and
+/// the run kept 1.907 cores busy (median of 10 runs, `perf stat`), now 1.975, for the same CPU
+/// time; wall time 0.967x (`sphere` 0.935x, 8 runs).
 const TASK: u64 = 1 << 10;
 
 /// What to trace.
@@ -336,6 +341,7 @@ impl Prepared {
             let keys = (0..photons)
                 .into_par_iter()
                 .with_min_len(TASK as usize)
+                .with_max_len(TASK as usize)
                 .map(|i| {
                     let k = shard.global(range.start + i as u64);
                     // Every photon of the run has a light: the fallback is never taken.
@@ -353,6 +359,7 @@ impl Prepared {
         (0..photons)
             .into_par_iter()
             .with_min_len(TASK as usize)
+            .with_max_len(TASK as usize)
             .map(|i| {
                 let k = shard.global(range.start + i as u64);
                 // Emission alone is about as quick as a cache miss: ask further ahead.
@@ -458,6 +465,7 @@ fn trace_prepared<T: Copy + Send>(
             .par_iter()
             .enumerate()
             .with_min_len(TASK as usize)
+            .with_max_len(TASK as usize)
             .map(|(j, &key)| {
                 let i = coherent::place(key);
                 places[i].store(j as u32, Ordering::Relaxed);
@@ -471,6 +479,7 @@ fn trace_prepared<T: Copy + Send>(
         .par_iter()
         .enumerate()
         .with_min_len(TASK as usize)
+        .with_max_len(TASK as usize)
         .map(|(j, &key)| {
             // The block's photons (4.7 MB) outgrow the core's cache and are read here in
             // sorted order, i.e. at random: ask for the next one's record in advance (an
@@ -515,6 +524,7 @@ fn in_photon_order_of<T: Copy + Send>(
     slots
         .par_chunks(TALLY)
         .zip(parts.par_iter_mut())
+        .with_max_len(1)
         .for_each(|(slots, (part, counts))| {
             part.clear();
             *counts = Counts::default();

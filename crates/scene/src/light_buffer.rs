@@ -204,6 +204,7 @@ impl LightBuffer {
         let size = (triangles.len() / 64).clamp(64, 1024);
         let chunks: Vec<[Vec<(u32, u32, u32)>; 2]> = order
             .par_chunks(size)
+            .with_max_len(1)
             .map(|chunk| {
                 let mut out = [Vec::with_capacity(4 * chunk.len()), Vec::new()];
                 for &(near, triangle) in chunk {
